@@ -1,0 +1,367 @@
+"""The navigation task as batched state and rules, shared by the single and the vector envs.
+
+A :class:`NavTask` holds ``B`` copies of the task (state, goal, obstacle layout) as NumPy
+arrays and advances all of them in one call; :class:`envs.uav_nav.UAVNavEnv` is a batch of one
+and :class:`envs.vector.UAVNavVectorEnv` a batch of ``num_envs``. Variants (obstacles, wall,
+clutter) subclass it and override only the layout hooks (``fixed_circles``, ``fixed_rects``,
+``sample_layout``) and, for range sensing, ``extra_observation``.
+
+Randomness: each copy has its own ``numpy.random.Generator``, passed in by the caller at reset;
+a copy draws its goal (and layout) from its generator alone, so copy ``i`` of a vector env
+seeded ``s`` is the single env seeded ``s + i``, step for step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+
+from envs import geometry
+from envs.dynamics import ACTION_NAMES, UAVDynamics, step_uav
+
+PARAMETER_UNITS = ("angular acceleration, rad/s^2", "acceleration, m/s^2")
+OBSERVATION_MODES = ("full", "position")
+START_POSITION = (0.0, 0.0)
+START_HEADING = math.pi / 2  # facing straight up (+y)
+
+
+@dataclass(frozen=True)
+class UAVNavConfig:
+    """Options of the UAV navigation envs (constructor keyword arguments)."""
+
+    observation_mode: str = "full"
+    """``"full"``: scaled position, heading as cos/sin, speed, turn rate (Markov);
+    ``"position"``: the paper's literal s = (x, y) (not Markov: heading and speed are hidden)."""
+    require_stop: bool = False
+    """If True, success also needs speed <= ``stop_speed`` inside the target area; the goals
+    then carry a third component (achieved: speed; desired: the speed limit)."""
+    crash_reward: float = -100.0
+    """Reward of the step that leaves the field or hits an obstacle; the episode then ends.
+    The default equals minus the 100-step limit, so a crash never returns more than a timeout;
+    ``-1.0`` is the paper-literal behaviour (the episode just ends)."""
+    field_half_size: float = 100.0
+    """The field is the square [-h, h]^2 (m)."""
+    goal_radius: float = 10.0
+    """Radius of the target area around the goal (m)."""
+    stop_speed: float = 0.5
+    """Speed limit for success when ``require_stop`` (m/s)."""
+    dynamics: UAVDynamics = field(default_factory=UAVDynamics)
+    """UAV constants (:class:`envs.dynamics.UAVDynamics`)."""
+
+    def __post_init__(self) -> None:
+        if self.observation_mode not in OBSERVATION_MODES:
+            raise ValueError(
+                f"observation_mode={self.observation_mode!r} is not allowed; "
+                f"choose one of {OBSERVATION_MODES}"
+            )
+        if not isinstance(self.require_stop, bool):
+            raise ValueError(f"require_stop must be a bool, got {self.require_stop!r}")
+        if not isinstance(self.dynamics, UAVDynamics):
+            raise ValueError(
+                f"dynamics must be an envs.dynamics.UAVDynamics, got {self.dynamics!r}"
+            )
+        _check_number("crash_reward", self.crash_reward, positive=False)
+        for name in ("field_half_size", "goal_radius", "stop_speed"):
+            _check_number(name, getattr(self, name), positive=True)
+        if self.goal_radius >= self.field_half_size:
+            raise ValueError(
+                f"goal_radius={self.goal_radius} must be smaller than "
+                f"field_half_size={self.field_half_size}"
+            )
+
+
+def _check_number(name: str, value: Any, *, positive: bool) -> None:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or (positive and value <= 0):
+        need = "a finite number > 0" if positive else "a finite number"
+        raise ValueError(f"{name} must be {need}, got {value!r}")
+
+
+def make_config(config_cls: type[UAVNavConfig], options: Mapping[str, Any]) -> UAVNavConfig:
+    """Build a config from constructor options; unknown names raise a TypeError listing the
+    allowed ones."""
+    allowed = [f.name for f in dataclasses.fields(config_cls)]
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise TypeError(
+            f"unknown option(s) {unknown} for {config_cls.__name__}; allowed: {allowed} "
+            "(and render_mode)"
+        )
+    return config_cls(**options)
+
+
+def crashed_from_info(info: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """bool array of ``shape``: the ``crashed`` flags carried by ``info``.
+
+    ``info`` may be None (no crash), a mapping holding a ``"crashed"`` array (vectorised, as the
+    vector env and a replay buffer pass it), or a sequence of per-transition dicts (the style of
+    Stable-Baselines3's HER buffer).
+    """
+    if info is None:
+        return np.zeros(shape, dtype=bool)
+    if isinstance(info, Mapping):
+        if "crashed" not in info:
+            return np.zeros(shape, dtype=bool)
+        return np.broadcast_to(np.asarray(info["crashed"], dtype=bool), shape)
+    flags = np.array([bool(i.get("crashed", False)) for i in np.ravel(info)], dtype=bool)
+    return flags.reshape(shape)
+
+
+class NavTask:
+    """``B`` copies of a UAV navigation task (open field; subclasses add obstacles)."""
+
+    config_cls: ClassVar[type[UAVNavConfig]] = UAVNavConfig
+    num_actions: ClassVar[int] = 2
+
+    def __init__(self, config: UAVNavConfig, num: int) -> None:
+        if not isinstance(config, self.config_cls):
+            raise TypeError(f"{type(self).__name__} needs a {self.config_cls.__name__}")
+        self.cfg = config
+        self.dyn = config.dynamics
+        self.num = num
+        self.pos = np.zeros((num, 2))
+        self.heading = np.full(num, START_HEADING)
+        self.speed = np.zeros(num)
+        self.turn_rate = np.zeros(num)
+        self.goal = np.zeros((num, 2))
+        self.circles = self.fixed_circles()
+        self.rects = self.fixed_rects()
+        self._param_high = np.array(self.dyn.parameter_bounds, dtype=np.float32)
+        self.action_space = self._make_action_space()
+        self.observation_space = self._make_observation_space()
+
+    # ------------------------------------------------------------------ layout hooks
+    def fixed_circles(self) -> np.ndarray:
+        """float64 [1 or B, M, 3] obstacles present from construction."""
+        return geometry.NO_CIRCLES
+
+    def fixed_rects(self) -> np.ndarray:
+        """float64 [1 or B, R, 4] rectangular obstacles present from construction."""
+        return geometry.NO_RECTS
+
+    def layout(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Copy ``i``'s obstacles: circles [M, 3] and rectangles [R, 4]."""
+        return self.circles[min(i, len(self.circles) - 1)], self.rects[min(i, len(self.rects) - 1)]
+
+    def sample_layout(self, rng: np.random.Generator, i: int) -> np.ndarray:
+        """Draw copy ``i``'s episode (goal, and obstacles in subclasses); return the goal [2]."""
+        return self.sample_goal(rng, *self.layout(i))
+
+    def sample_goal(
+        self, rng: np.random.Generator, circles: np.ndarray, rects: np.ndarray
+    ) -> np.ndarray:
+        """A goal uniform in the field, outside the start's target area and with its whole
+        target area clear of obstacles (rejection sampling)."""
+        h, r = self.cfg.field_half_size, self.cfg.goal_radius
+        start = np.asarray(START_POSITION)
+        while True:
+            goal = rng.uniform(-h, h, size=2)
+            if self.goal_is_free(goal, circles, rects) and np.hypot(*(goal - start)) > r:
+                return goal
+
+    def goal_is_free(self, goal: np.ndarray, circles: np.ndarray, rects: np.ndarray) -> bool:
+        r = self.cfg.goal_radius
+        p = goal[None, :]
+        hit_c = geometry.points_in_circles(p, circles[None], margin=r)[0]
+        hit_r = geometry.points_in_rects(p, rects[None], margin=r)[0]
+        return not (hit_c or hit_r)
+
+    def extra_observation(self) -> np.ndarray | None:
+        """float32 [B, n] goal-independent features appended to ``observation`` (sensors)."""
+        return None
+
+    def extra_observation_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return None
+
+    # ------------------------------------------------------------------ spaces
+    def _make_action_space(self) -> spaces.Tuple:
+        boxes = tuple(
+            spaces.Box(-high, high, shape=(1,), dtype=np.float32) for high in self._param_high
+        )
+        return spaces.Tuple((spaces.Discrete(self.num_actions), spaces.Tuple(boxes)))
+
+    @property
+    def position_bound(self) -> float:
+        """Largest |coordinate| a UAV can reach: one step past the field edge, where it crashes."""
+        return self.cfg.field_half_size + self.dyn.max_step_length
+
+    def _make_observation_space(self) -> spaces.Dict:
+        pb = np.float32(self.position_bound / self.cfg.field_half_size)
+        if self.cfg.observation_mode == "full":
+            low = np.array([-pb, -pb, -1.0, -1.0, 0.0, -1.0], dtype=np.float32)
+            high = np.array([pb, pb, 1.0, 1.0, 1.0, 1.0], dtype=np.float32)
+        else:
+            low = np.array([-pb, -pb], dtype=np.float32)
+            high = -low
+        extra = self.extra_observation_bounds()
+        if extra is not None:
+            low = np.concatenate([low, extra[0]]).astype(np.float32)
+            high = np.concatenate([high, extra[1]]).astype(np.float32)
+        g = np.float32(self.position_bound)
+        goal_low = [-g, -g]
+        goal_high = [g, g]
+        if self.cfg.require_stop:
+            goal_low.append(0.0)
+            goal_high.append(self.dyn.max_speed)
+        goal_space = spaces.Box(
+            np.array(goal_low, dtype=np.float32), np.array(goal_high, dtype=np.float32)
+        )
+        return spaces.Dict(
+            {
+                "observation": spaces.Box(low, high, dtype=np.float32),
+                "achieved_goal": goal_space,
+                "desired_goal": goal_space,
+            }
+        )
+
+    # ------------------------------------------------------------------ actions
+    def parse_actions(self, k: Any, params: Any, action: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Validate a batch of hybrid actions; return ``k`` int64 [B] and the chosen action's
+        parameter float64 [B]. Raises ValueError naming the action and the bounds."""
+        b = self.num
+        try:
+            k_arr = np.asarray(k)
+            par = [np.asarray(p, dtype=np.float32) for p in params]
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"invalid action {action!r}: {exc}. {self._action_help()}") from exc
+        if len(par) != self.num_actions:
+            raise ValueError(
+                f"invalid action {action!r}: expected {self.num_actions} parameter arrays, "
+                f"got {len(par)}. {self._action_help()}"
+            )
+        if k_arr.shape != (b,) or not np.issubdtype(k_arr.dtype, np.integer):
+            what = "an integer" if b == 1 else f"an integer array of shape ({b},)"
+            raise ValueError(
+                f"invalid action {action!r}: the discrete action must be {what} in "
+                f"[0, {self.num_actions - 1}]. {self._action_help()}"
+            )
+        k_arr = k_arr.astype(np.int64)
+        if np.any((k_arr < 0) | (k_arr >= self.num_actions)):
+            raise ValueError(
+                f"invalid action {action!r}: discrete action {k_arr.tolist()} outside "
+                f"[0, {self.num_actions - 1}]. {self._action_help()}"
+            )
+        values = np.empty((b, self.num_actions), dtype=np.float32)
+        for j, p in enumerate(par):
+            if p.size != b:
+                raise ValueError(
+                    f"invalid action {action!r}: parameter {j} ({ACTION_NAMES[j]}) has shape "
+                    f"{p.shape}, expected {(1,) if b == 1 else (b, 1)}. {self._action_help()}"
+                )
+            values[:, j] = p.reshape(b)
+        high = self._param_high
+        bad = ~(np.abs(values) <= high)  # also catches NaN
+        if np.any(bad):
+            row, j = (int(v[0]) for v in np.nonzero(bad))
+            raise ValueError(
+                f"invalid action {action!r}: parameter {j} ({ACTION_NAMES[j]}, "
+                f"{PARAMETER_UNITS[j]}) = {float(values[row, j])} is outside "
+                f"[{-high[j]:.6g}, {high[j]:.6g}] or not finite. {self._action_help()}"
+            )
+        chosen = values[np.arange(b), k_arr].astype(np.float64)
+        return k_arr, chosen
+
+    def _action_help(self) -> str:
+        bounds = ", ".join(
+            f"{n}: [{-h:.6g}, {h:.6g}] ({u})"
+            for n, h, u in zip(ACTION_NAMES, self._param_high, PARAMETER_UNITS, strict=True)
+        )
+        return f"Allowed: (k, (x_turn, x_forward)) with k in {{0: turn, 1: forward}}; {bounds}."
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, idx: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
+        """Start a new episode in copies ``idx`` (int64 [n]), drawing from ``rngs`` [n]."""
+        for i, rng in zip(idx.tolist(), rngs, strict=True):
+            self.goal[i] = self.sample_layout(rng, i)
+        self.pos[idx] = START_POSITION
+        self.heading[idx] = START_HEADING
+        self.speed[idx] = 0.0
+        self.turn_rate[idx] = 0.0
+
+    def step(self, k: np.ndarray, param: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Advance all copies by one step with validated actions (see ``parse_actions``).
+
+        Returns reward float64 [B], terminated bool [B] and info ``{"is_success", "crashed"}``
+        (bool [B]). A crash (leaving the field, touching an obstacle) is judged on the whole
+        segment flown in the step, so a fast UAV cannot pass through an obstacle.
+        """
+        old = self.pos
+        self.pos, self.heading, self.speed, self.turn_rate = step_uav(
+            old, self.heading, self.speed, self.turn_rate, k, param, self.dyn
+        )
+        crashed = (
+            geometry.outside_field(self.pos, self.cfg.field_half_size)
+            | geometry.segment_hits_circles(old, self.pos, self.circles)
+            | geometry.segment_hits_rects(old, self.pos, self.rects)
+        )
+        info = {"crashed": crashed}
+        achieved, desired = self.achieved_goal(), self.desired_goal()
+        # The same functions HER calls: step() and relabelling can never disagree.
+        terminated = self.compute_terminated(achieved, desired, info)
+        reward = self.compute_reward(achieved, desired, info)
+        info["is_success"] = terminated & ~crashed
+        return reward, terminated, info
+
+    # ------------------------------------------------------------------ goals
+    def achieved_goal(self) -> np.ndarray:
+        if self.cfg.require_stop:
+            return np.concatenate([self.pos, self.speed[:, None]], axis=1).astype(np.float32)
+        return self.pos.astype(np.float32)
+
+    def desired_goal(self) -> np.ndarray:
+        if self.cfg.require_stop:
+            limit = np.full((self.num, 1), self.cfg.stop_speed)
+            return np.concatenate([self.goal, limit], axis=1).astype(np.float32)
+        return self.goal.astype(np.float32)
+
+    def goal_reached(self, achieved_goal: Any, desired_goal: Any) -> np.ndarray:
+        """bool [...]: the achieved goal lies in the target area (and is slow enough)."""
+        a = np.asarray(achieved_goal, dtype=np.float64)
+        d = np.asarray(desired_goal, dtype=np.float64)
+        delta = a[..., :2] - d[..., :2]
+        reached = np.sum(delta * delta, axis=-1) <= self.cfg.goal_radius**2
+        if self.cfg.require_stop:
+            reached &= a[..., 2] <= d[..., 2]
+        return reached
+
+    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        crashed = crashed_from_info(info, np.shape(achieved_goal)[:-1])
+        return self.goal_reached(achieved_goal, desired_goal) | crashed
+
+    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        crashed = crashed_from_info(info, np.shape(achieved_goal)[:-1])
+        success = self.goal_reached(achieved_goal, desired_goal) & ~crashed
+        return np.where(crashed, self.cfg.crash_reward, np.where(success, 0.0, -1.0))
+
+    def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        """Never: the time limit is applied by ``TimeLimit`` (single) or the vector env."""
+        return np.zeros(np.shape(achieved_goal)[:-1], dtype=bool)
+
+    # ------------------------------------------------------------------ observation
+    def observe(self) -> dict[str, np.ndarray]:
+        """float32 arrays [B, ...] of the Dict observation."""
+        h = self.cfg.field_half_size
+        if self.cfg.observation_mode == "full":
+            parts = [
+                self.pos / h,
+                np.cos(self.heading)[:, None],
+                np.sin(self.heading)[:, None],
+                (self.speed / self.dyn.max_speed)[:, None],
+                (self.turn_rate / self.dyn.max_turn_rate)[:, None],
+            ]
+        else:
+            parts = [self.pos / h]
+        extra = self.extra_observation()
+        if extra is not None:
+            parts.append(extra)
+        return {
+            "observation": np.concatenate(parts, axis=1).astype(np.float32),
+            "achieved_goal": self.achieved_goal(),
+            "desired_goal": self.desired_goal(),
+        }

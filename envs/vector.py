@@ -1,0 +1,222 @@
+"""A native ``gymnasium.vector.VectorEnv`` over the batched task: N envs step in one call.
+
+Registered as each env's ``vector_entry_point``, so
+``gymnasium.make_vec("PAMDP/UAVNav-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+returns it. Copy ``i`` behaves exactly as the single env seeded ``seed + i`` (as
+``SyncVectorEnv`` seeds its copies), including autoreset, but no Python loop runs over envs
+in ``step`` except to draw new goals for the copies that start an episode.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from envs.rendering import draw_frame
+from envs.task import NavTask, make_config
+
+AUTORESET_MODES = tuple(m.value for m in AutoresetMode)
+
+
+class UAVNavVectorEnv(VectorEnv):
+    """``num_envs`` copies of a navigation env; see :class:`envs.uav_nav.UAVNavEnv`.
+
+    Args:
+        num_envs: number of copies.
+        max_episode_steps: time limit applied per copy (truncation), as ``TimeLimit`` does.
+        render_mode: ``None`` or ``"rgb_array"`` (``render()`` returns one frame per copy).
+        autoreset_mode: ``AutoresetMode`` or its value: ``"NextStep"`` (default, as
+            ``SyncVectorEnv``), ``"SameStep"`` (final observation in ``info["final_obs"]``) or
+            ``"Disabled"`` (reset finished copies with ``options={"reset_mask": mask}``).
+        **options: the env's options (:class:`envs.task.UAVNavConfig` or a variant's config).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+    task_cls: ClassVar[type[NavTask]] = NavTask
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int = 100,
+        render_mode: str | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **options: Any,
+    ) -> None:
+        if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if not isinstance(max_episode_steps, int) or max_episode_steps < 1:
+            raise ValueError(
+                f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}"
+            )
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(
+                f"render_mode={render_mode!r} is not allowed; choose 'rgb_array' or None"
+            )
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError as exc:
+            raise ValueError(
+                f"autoreset_mode={autoreset_mode!r} is not allowed; choose one of {AUTORESET_MODES}"
+            ) from exc
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
+        self.num_envs = num_envs
+        self.max_episode_steps = max_episode_steps
+        self.render_mode = render_mode
+        self.config = make_config(self.task_cls.config_cls, options)
+        self._task = self.task_cls(self.config, num_envs)
+        self.single_observation_space = self._task.observation_space
+        self.single_action_space = self._task.action_space
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._rngs = [seeding.np_random(None)[0] for _ in range(num_envs)]
+        self._all = np.arange(num_envs, dtype=np.int64)
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(num_envs, dtype=bool)
+        self._needs_reset = True
+
+    @property
+    def task(self) -> NavTask:
+        """The batched task state; read it, do not modify it."""
+        return self._task
+
+    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        return self._task.compute_reward(achieved_goal, desired_goal, info)
+
+    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        return self._task.compute_terminated(achieved_goal, desired_goal, info)
+
+    def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        return self._task.compute_truncated(achieved_goal, desired_goal, info)
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        if seed is None:
+            seeds: list[int | None] = [None] * self.num_envs
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(
+                    f"seed must be None, an int or a list of {self.num_envs} seeds; "
+                    f"got a list of length {len(seeds)}"
+                )
+        mask = self._all_mask()
+        if options is not None and "reset_mask" in options:
+            mask = options["reset_mask"]
+            if not (
+                isinstance(mask, np.ndarray)
+                and mask.dtype == np.bool_
+                and mask.shape == (self.num_envs,)
+            ):
+                raise ValueError(
+                    f"options['reset_mask'] must be a bool ndarray of shape ({self.num_envs},), "
+                    f"got {mask!r}"
+                )
+            if self._needs_reset and not mask.all():
+                raise ValueError("the first reset must reset every env (reset_mask all True)")
+        idx = self._all[mask]
+        for i in idx.tolist():
+            if seeds[i] is not None or self._needs_reset:
+                self._rngs[i], _ = seeding.np_random(seeds[i])
+        self._task.reset(idx, [self._rngs[i] for i in idx.tolist()])
+        self._steps[idx] = 0
+        self._autoreset[idx] = False
+        self._needs_reset = False
+        return self._task.observe(), {}
+
+    def _all_mask(self) -> np.ndarray:
+        return np.ones(self.num_envs, dtype=bool)
+
+    def step(
+        self, actions: Any
+    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step()")
+        try:
+            k, params = actions
+            params = tuple(params)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(
+                f"invalid actions {actions!r}: expected (k [N], (x_turn [N, 1], x_forward "
+                f"[N, 1])). {self._task._action_help()}"
+            ) from exc
+        k_arr, param = self._task.parse_actions(k, params, actions)
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset.any():
+            raise RuntimeError(
+                "autoreset_mode='Disabled': reset the finished envs "
+                f"{np.flatnonzero(self._autoreset).tolist()} with "
+                "reset(options={'reset_mask': mask}) before stepping"
+            )
+        reward, terminated, info = self._task.step(k_arr, param)
+        self._steps += 1
+        truncated = self._steps >= self.max_episode_steps
+        stepped = ~self._autoreset
+        info_out: dict[str, Any] = {}
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any():
+            # Copies that finished last step start a new episode now; their action is ignored.
+            idx = np.flatnonzero(self._autoreset)
+            self._task.reset(idx, [self._rngs[i] for i in idx.tolist()])
+            self._steps[idx] = 0
+            reward[idx] = 0.0
+            terminated[idx] = False
+            truncated[idx] = False
+        obs = self._task.observe()
+        done = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            idx = np.flatnonzero(done)
+            info_out["final_obs"] = _masked(obs, done)
+            info_out["_final_obs"] = done.copy()
+            final_info = {key: np.where(done, value, False) for key, value in info.items()}
+            final_info.update({f"_{key}": done.copy() for key in info})
+            info_out["final_info"] = final_info
+            info_out["_final_info"] = done.copy()
+            self._task.reset(idx, [self._rngs[i] for i in idx.tolist()])
+            self._steps[idx] = 0
+            obs = self._task.observe()
+        for key, value in info.items():
+            info_out[key] = value & stepped
+            info_out[f"_{key}"] = stepped.copy()
+        self._autoreset = (
+            done if self.autoreset_mode != AutoresetMode.SAME_STEP else np.zeros_like(done)
+        )
+        return obs, reward, terminated, truncated, info_out
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        if self.render_mode is None:
+            return None
+        t = self._task
+        frames = []
+        for i in range(self.num_envs):
+            circles, rects = t.layout(i)
+            frames.append(
+                draw_frame(
+                    half=t.cfg.field_half_size,
+                    goal=t.goal[i],
+                    goal_radius=t.cfg.goal_radius,
+                    pos=t.pos[i],
+                    heading=float(t.heading[i]),
+                    circles=circles,
+                    rects=rects,
+                )
+            )
+        return tuple(frames)
+
+
+def _masked(obs: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
+    """Copies of ``obs`` with rows outside ``mask`` zeroed (the final observations)."""
+    return {
+        key: np.where(mask[:, None], value, 0).astype(value.dtype) for key, value in obs.items()
+    }

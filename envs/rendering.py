@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -75,7 +76,7 @@ def draw_frame(
     c.disk(goal[0], goal[1], goal_radius, TARGET)
     c.disk(goal[0], goal[1], extent * 0.012, GOAL)
     px = 2.0 * extent / size
-    for a, b in zip(trail[:-1], trail[1:], strict=False):
+    for a, b in itertools.pairwise(trail):
         c.line(a, b, 0.8 * px, TRAIL)
     for other in others:
         c.disk(other[0], other[1], extent * 0.02, (150, 60, 160))

@@ -66,9 +66,9 @@ class UAVNavConfig:
             raise ValueError(
                 f"dynamics must be an envs.dynamics.UAVDynamics, got {self.dynamics!r}"
             )
-        _check_number("crash_reward", self.crash_reward, positive=False)
+        check_number("crash_reward", self.crash_reward, positive=False)
         for name in ("field_half_size", "goal_radius", "stop_speed"):
-            _check_number(name, getattr(self, name), positive=True)
+            check_number(name, getattr(self, name), positive=True)
         if self.goal_radius >= self.field_half_size:
             raise ValueError(
                 f"goal_radius={self.goal_radius} must be smaller than "
@@ -76,7 +76,8 @@ class UAVNavConfig:
             )
 
 
-def _check_number(name: str, value: Any, *, positive: bool) -> None:
+def check_number(name: str, value: Any, *, positive: bool) -> None:
+    """Raise ValueError unless ``value`` is a finite real number (and > 0 if ``positive``)."""
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     if not ok or (positive and value <= 0):
         need = "a finite number > 0" if positive else "a finite number"

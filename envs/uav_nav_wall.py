@@ -1,0 +1,123 @@
+"""``PAMDP/UAVNavWall-v0``: a wall with one narrow gap between the start and most goals."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from envs.task import NavTask, UAVNavConfig, check_number
+from envs.uav_nav import UAVNavEnv
+from envs.vector import UAVNavVectorEnv
+
+# The wall spans the field at 20 <= y <= 26 m; the gap is 14 m wide at -62 <= x <= -48 m.
+# It is 6 m thick, more than one step (3 m), so a UAV cannot jump over it between two steps.
+WALL_Y = (20.0, 26.0)
+GAP_X = (-62.0, -48.0)
+
+
+@dataclass(frozen=True)
+class UAVNavWallConfig(UAVNavConfig):
+    """Options of ``UAVNavWall-v0``: those of :class:`UAVNavConfig` plus the goal split."""
+
+    behind_fraction: float = 0.75
+    """Probability that an episode's goal lies behind the wall (y above it)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_number("behind_fraction", self.behind_fraction, positive=False)
+        if not 0.0 <= self.behind_fraction <= 1.0:
+            raise ValueError(f"behind_fraction must be in [0, 1], got {self.behind_fraction!r}")
+
+
+def wall_rects(half: float) -> np.ndarray:
+    """float64 [1, 2, 4] the two wall segments (x_min, y_min, x_max, y_max) either side of
+    the gap."""
+    (y0, y1), (g0, g1) = WALL_Y, GAP_X
+    return np.array([[[-half, y0, g0, y1], [g1, y0, half, y1]]], dtype=np.float64)
+
+
+class WallTask(NavTask):
+    """The open-field task plus the wall of :func:`wall_rects`."""
+
+    config_cls: ClassVar[type[UAVNavConfig]] = UAVNavWallConfig
+
+    def fixed_rects(self) -> np.ndarray:
+        return wall_rects(self.cfg.field_half_size)
+
+    def sample_goal(
+        self, rng: np.random.Generator, circles: np.ndarray, rects: np.ndarray
+    ) -> np.ndarray:
+        """With probability ``behind_fraction`` a goal behind the wall, else one in front;
+        uniform within that part of the field and clear of the wall."""
+        behind = rng.random() < self.cfg.behind_fraction
+        while True:
+            goal = super().sample_goal(rng, circles, rects)
+            if (goal[1] > WALL_Y[1]) == behind:
+                return goal
+
+
+class UAVNavWallEnv(UAVNavEnv):
+    """
+    ## Description
+
+    ``PAMDP/UAVNav-v0`` (see :class:`envs.uav_nav.UAVNavEnv`) with a wall across the whole
+    field at 20 <= y <= 26 m, open only in a 14 m gap at -62 <= x <= -48 m. By default 75% of
+    the goals lie behind the wall, so flying straight at the goal fails and the UAV must detour
+    through the gap: a sparse-reward exploration problem that HER alone does not solve by
+    straight-line hindsight goals.
+
+    ## Action Space
+
+    As ``UAVNav-v0``: turn (angular acceleration, rad/s², [-π/2, π/2]) or forward
+    (acceleration, m/s², [-1, 1]).
+
+    ## Observation Space
+
+    As ``UAVNav-v0``: ``Dict(observation (6,) or (2,), achieved_goal (2,), desired_goal (2,))``;
+    the wall is fixed and not sensed.
+
+    | index | observation        | min   | max  |
+    |-------|--------------------|-------|------|
+    | 0, 1  | x / 100, y / 100   | -1.03 | 1.03 |
+    | 2, 3  | cos, sin(heading)  | -1    | 1    |
+    | 4     | speed / 3          | 0     | 1    |
+    | 5     | turn rate / (π/2)  | -1    | 1    |
+
+    ## Transition Dynamics
+
+    As ``UAVNav-v0``; the segment flown each step is tested against the wall. The wall is
+    thicker than one step, so it cannot be crossed between two positions.
+
+    ## Reward
+
+    -1 per step, 0 on reaching the target area (radius 10 m); touching the wall or leaving the
+    field gives ``crash_reward`` (default -100, never better than a timeout).
+
+    ## Starting State
+
+    As ``UAVNav-v0``. The goal is behind the wall (y > 26 m) with probability
+    ``behind_fraction``, else in front; uniform there, with its target area clear of the wall.
+
+    ## Episode End
+
+    Termination on success or crash; truncation at 100 steps.
+
+    ## Arguments
+
+    The options of :class:`envs.task.UAVNavConfig` and ``behind_fraction`` (default 0.75);
+    ``render_mode`` ``"rgb_array"`` or ``"human"``.
+
+    ## Version History
+
+    * v0: initial version (PAMDP-Bench 0.1).
+    """
+
+    task_cls: ClassVar[type[NavTask]] = WallTask
+
+
+class UAVNavWallVectorEnv(UAVNavVectorEnv):
+    """Native vector version of :class:`UAVNavWallEnv`."""
+
+    task_cls: ClassVar[type[NavTask]] = WallTask

@@ -22,13 +22,16 @@ def segment_hits_circles(p0: np.ndarray, p1: np.ndarray, circles: np.ndarray) ->
     """bool [B]: the segment p0 -> p1 (float64 [B, 2]) touches any circle."""
     if circles.shape[1] == 0:
         return np.zeros(p0.shape[0], dtype=bool)
-    centre = circles[..., :2]
-    d = (p1 - p0)[:, None, :]
-    rel = centre - p0[:, None, :]
-    dd = np.sum(d * d, axis=-1)
-    t = np.clip(np.sum(rel * d, axis=-1) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
-    closest = d * t[..., None] - rel
-    return np.any(np.sum(closest * closest, axis=-1) <= circles[..., 2] ** 2, axis=-1)
+    # x / y components kept apart: reductions over a trailing axis of 2 are slow in NumPy.
+    dx = (p1[:, 0] - p0[:, 0])[:, None]
+    dy = (p1[:, 1] - p0[:, 1])[:, None]
+    rx = circles[..., 0] - p0[:, 0, None]
+    ry = circles[..., 1] - p0[:, 1, None]
+    dd = dx * dx + dy * dy
+    t = np.clip((rx * dx + ry * dy) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+    cx = dx * t - rx
+    cy = dy * t - ry
+    return np.any(cx * cx + cy * cy <= circles[..., 2] ** 2, axis=-1)
 
 
 def segment_hits_rects(p0: np.ndarray, p1: np.ndarray, rects: np.ndarray) -> np.ndarray:
@@ -43,8 +46,9 @@ def points_in_circles(p: np.ndarray, circles: np.ndarray, margin: float = 0.0) -
     """bool [B]: the point lies within ``margin`` of any circle."""
     if circles.shape[1] == 0:
         return np.zeros(p.shape[0], dtype=bool)
-    rel = circles[..., :2] - p[:, None, :]
-    return np.any(np.sum(rel * rel, axis=-1) <= (circles[..., 2] + margin) ** 2, axis=-1)
+    rx = circles[..., 0] - p[:, 0, None]
+    ry = circles[..., 1] - p[:, 1, None]
+    return np.any(rx * rx + ry * ry <= (circles[..., 2] + margin) ** 2, axis=-1)
 
 
 def points_in_rects(p: np.ndarray, rects: np.ndarray, margin: float = 0.0) -> np.ndarray:
@@ -96,24 +100,28 @@ def ray_ranges(
         max_range: readings are clipped to this value.
     """
     b, n = angles.shape
-    direction = np.stack([np.cos(angles), np.sin(angles)], axis=-1)  # [B, N, 2]
-    o = np.broadcast_to(origin[:, None, :], (b, n, 2))
-    # Field edge: the square is the set |p| <= half; exit distance along each axis.
+    dx, dy = np.cos(angles), np.sin(angles)  # [B, N]
+    ox, oy = origin[:, 0, None], origin[:, 1, None]  # [B, 1]
+    # Field edge: the square |p| <= half; distance to the exit along each axis.
     with np.errstate(divide="ignore", invalid="ignore"):
-        to_edge = np.where(direction > 0, (half - o) / direction, (-half - o) / direction)
-    to_edge = np.where(direction == 0.0, np.inf, to_edge)
-    best = np.clip(np.min(to_edge, axis=-1), 0.0, None)
+        tx = np.where(dx > 0, half - ox, -half - ox) / dx
+        ty = np.where(dy > 0, half - oy, -half - oy) / dy
+    tx = np.where(dx == 0.0, np.inf, tx)
+    ty = np.where(dy == 0.0, np.inf, ty)
+    best = np.clip(np.minimum(tx, ty), 0.0, None)
     if circles.shape[1]:
-        # |o + t d - c|^2 = r^2 with |d| = 1: t = -b' - sqrt(b'^2 - c'), b' = d.(o - c).
-        rel = o[:, :, None, :] - circles[:, None, :, :2]  # [B, N, M, 2]
-        bq = np.sum(rel * direction[:, :, None, :], axis=-1)
-        cq = np.sum(rel * rel, axis=-1) - circles[:, None, :, 2] ** 2
+        # |o + t d - c|^2 = r^2 with |d| = 1: t = -q - sqrt(q^2 - c'), q = d.(o - c).
+        rx = (ox - circles[..., 0])[:, None, :]  # [B, 1, M]
+        ry = (oy - circles[..., 1])[:, None, :]
+        cq = rx * rx + ry * ry - circles[:, None, :, 2] ** 2
+        bq = rx * dx[..., None] + ry * dy[..., None]  # [B, N, M]
         disc = bq * bq - cq
-        with np.errstate(invalid="ignore"):
-            t = -bq - np.sqrt(disc)
-        t = np.where(cq <= 0.0, 0.0, t)  # origin inside a circle
+        t = -bq - np.sqrt(np.maximum(disc, 0.0))
         t = np.where((disc >= 0.0) & (t >= 0.0), t, np.inf)
+        t = np.where(cq <= 0.0, 0.0, t)  # origin inside a circle
         best = np.minimum(best, np.min(t, axis=-1))
+    direction = np.stack([dx, dy], axis=-1)
+    o = np.broadcast_to(origin[:, None, :], (b, n, 2))
     if rects.shape[1]:
         flat_o = o.reshape(-1, 2)
         flat_d = direction.reshape(-1, 2)

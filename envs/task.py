@@ -303,9 +303,8 @@ class NavTask:
         )
         info = {"crashed": crashed}
         achieved, desired = self.achieved_goal(), self.desired_goal()
-        # The same functions HER calls: step() and relabelling can never disagree.
-        terminated = self.compute_terminated(achieved, desired, info)
-        reward = self.compute_reward(achieved, desired, info)
+        # The same rules HER calls: step() and relabelling can never disagree.
+        reward, terminated = self.outcome(achieved, desired, info)
         info["is_success"] = terminated & ~crashed
         return reward, terminated, info
 
@@ -325,20 +324,28 @@ class NavTask:
         """bool [...]: the achieved goal lies in the target area (and is slow enough)."""
         a = np.asarray(achieved_goal, dtype=np.float64)
         d = np.asarray(desired_goal, dtype=np.float64)
-        delta = a[..., :2] - d[..., :2]
-        reached = np.sum(delta * delta, axis=-1) <= self.cfg.goal_radius**2
+        dx = a[..., 0] - d[..., 0]
+        dy = a[..., 1] - d[..., 1]
+        reached = dx * dx + dy * dy <= self.cfg.goal_radius**2
         if self.cfg.require_stop:
             reached &= a[..., 2] <= d[..., 2]
         return reached
 
-    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+    def outcome(
+        self, achieved_goal: Any, desired_goal: Any, info: Any
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Reward float64 [...] and terminated bool [...]: the rules both ``step()`` and the
+        goal-env methods use, so they can never disagree."""
         crashed = crashed_from_info(info, np.shape(achieved_goal)[:-1])
-        return self.goal_reached(achieved_goal, desired_goal) | crashed
+        reached = self.goal_reached(achieved_goal, desired_goal)
+        reward = np.where(crashed, self.cfg.crash_reward, np.where(reached, 0.0, -1.0))
+        return reward, reached | crashed
+
+    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        return self.outcome(achieved_goal, desired_goal, info)[1]
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        crashed = crashed_from_info(info, np.shape(achieved_goal)[:-1])
-        success = self.goal_reached(achieved_goal, desired_goal) & ~crashed
-        return np.where(crashed, self.cfg.crash_reward, np.where(success, 0.0, -1.0))
+        return self.outcome(achieved_goal, desired_goal, info)[0]
 
     def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
         """Never: the time limit is applied by ``TimeLimit`` (single) or the vector env."""

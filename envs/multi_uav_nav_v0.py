@@ -203,15 +203,17 @@ class MultiUAVNavEnv(ParallelEnv):
     adds ``param * dt`` to the turn rate (clipped to ±π/2 rad/s) and rotates the heading by
     ``turn rate * dt``; *forward* adds ``param * dt`` to the speed (clipped to [0, 3] m/s) and
     resets the turn rate to 0. Both then move the UAV ``speed * dt`` along its heading.
-    Collisions are judged on the end-of-step positions of the UAVs that flew in the step.
+    Collisions are judged on the whole step: both UAVs move linearly, so their closest
+    approach during the step is tested, and two fast UAVs cannot pass through each other.
 
     ## Reward
 
     Per agent and step: ``crash_reward`` (default -100) if the UAV ends the step outside the
-    field [-100, 100]² m or at most ``collision_distance`` (5 m) from another UAV that flew in
-    the step (both UAVs of the pair crash); otherwise 0 if it ends the step inside its target
-    area (radius 10 m around its goal), else -1. A crash wins over reaching the goal in the same
-    step. With the defaults a crash never returns more than flying until the time limit (-100).
+    field [-100, 100]² m or comes within ``collision_distance`` (5 m) of another UAV that
+    flew in the step, at any moment of it (both UAVs of the pair crash); otherwise 0 if it
+    ends the step inside its target area (radius 10 m around its goal), else -1. A crash
+    wins over reaching the goal in the same step. With the defaults a crash never returns
+    more than flying until the time limit (-100).
     ``compute_reward(achieved_goal, desired_goal, info)`` returns the same, vectorised over
     leading dimensions; ``info`` carries the goal-independent ``crashed`` flags
     (``envs.task.crashed_from_info``).
@@ -424,14 +426,15 @@ class MultiUAVNavEnv(ParallelEnv):
         live = np.flatnonzero(self._alive)  # same order as self.agents
         k, param = self._parse_actions(actions)
         t, cfg = self._task, self.config
+        old = t.pos[live]
         pos, heading, speed, turn_rate = step_uav(
-            t.pos[live], t.heading[live], t.speed[live], t.turn_rate[live], k, param, self.dyn
+            old, t.heading[live], t.speed[live], t.turn_rate[live], k, param, self.dyn
         )
         t.pos[live] = pos
         t.heading[live] = heading
         t.speed[live] = speed
         t.turn_rate[live] = turn_rate
-        collided = _collisions(pos, cfg.collision_distance)
+        collided = _collisions(old, pos, cfg.collision_distance)
         crashed = geometry.outside_field(pos, cfg.field_half_size) | collided
         info = {"crashed": crashed}
         achieved, desired = t.achieved_goal()[live], t.desired_goal()[live]
@@ -599,10 +602,20 @@ class MultiUAVNavEnv(ParallelEnv):
             self._window = None
 
 
-def _collisions(pos: np.ndarray, distance: float) -> np.ndarray:
-    """bool [L]: the UAV at ``pos`` float64 [L, 2] is at most ``distance`` from another one."""
-    delta = pos[:, None, :] - pos[None, :, :]
-    close = np.sum(delta * delta, axis=-1) <= distance * distance
+def _collisions(old: np.ndarray, new: np.ndarray, distance: float) -> np.ndarray:
+    """bool [L]: during the step from ``old`` to ``new`` (float64 [L, 2]) the UAV came within
+    ``distance`` of another one. Both move linearly within a step, so the closest approach is
+    that of their relative position along one segment: two fast UAVs cannot pass through
+    each other between two positions."""
+    r0x = old[None, :, 0] - old[:, None, 0]
+    r0y = old[None, :, 1] - old[:, None, 1]
+    dx = new[None, :, 0] - new[:, None, 0] - r0x
+    dy = new[None, :, 1] - new[:, None, 1] - r0y
+    dd = dx * dx + dy * dy
+    s = np.clip(-(r0x * dx + r0y * dy) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
+    cx = r0x + s * dx
+    cy = r0y + s * dy
+    close = cx * cx + cy * cy <= distance * distance
     np.fill_diagonal(close, False)
     return np.any(close, axis=1)
 

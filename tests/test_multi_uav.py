@@ -533,3 +533,19 @@ def test_render() -> None:
     quiet.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert quiet.render() is None
+
+
+def test_uavs_crossing_within_one_step_collide() -> None:
+    """Two UAVs that swap sides within one step pass through each other: a collision, even
+    though both end positions are far apart."""
+    from envs.multi_uav_nav_v0 import _collisions
+
+    old = np.array([[0.0, 0.0], [6.0, 0.0]])
+    new = np.array([[6.0, 0.0], [0.0, 0.0]])
+    assert _collisions(old, new, 5.0).all()
+    # Parallel flight 6 m apart never comes within 5 m.
+    assert not _collisions(old, old + np.array([0.0, 3.0]), 5.0).any()
+    # Closest approach exactly at the end of the step still counts.
+    assert _collisions(
+        np.array([[0.0, 0.0], [20.0, 0.0]]), np.array([[0.0, 0.0], [5.0, 0.0]]), 5.0
+    ).all()

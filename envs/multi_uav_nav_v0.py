@@ -52,7 +52,7 @@ class MultiUAVNavConfig:
     n_agents: int = 3
     """Number of UAVs, 1 to 8; they are named ``uav_0`` ... ``uav_{n-1}``."""
     collision_distance: float = 5.0
-    """Two flying UAVs whose end-of-step positions are at most this far apart both crash (m)."""
+    """Two flying UAVs that come this close during a step both crash (m)."""
     start_radius: float = 25.0
     """UAV ``i`` starts at angle ``2 pi i / n_agents`` on a circle of this radius around the
     centre (m), facing up (+y), at rest."""

@@ -32,9 +32,12 @@ format: $(STAMP)
 
 ## bench: pytest-benchmark speed tests; JSON saved under .benchmarks/
 bench: $(STAMP)
+	mkdir -p $(BENCH_DIR)
 	$(PY) -m pytest tests/benchmarks -p no:xdist --benchmark-only \
 		--benchmark-columns=median,iqr,ops,rounds --benchmark-sort=name \
-		--benchmark-autosave --benchmark-storage=$(BENCH_DIR)
+		--benchmark-autosave --benchmark-storage=$(BENCH_DIR) \
+		--benchmark-json=$(BENCH_DIR)/latest.json
+	$(PY) tests/benchmarks/summarise.py $(BENCH_DIR)/latest.json
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

@@ -499,7 +499,7 @@ class MultiUAVNavEnv(ParallelEnv):
         split = []
         for agent in self.agents:
             try:
-                split.append(_split_action(actions[agent], self._validators[1]))
+                split.append(self._validators[1].split_action(actions[agent], single=True))
             except ValueError as exc:
                 raise ValueError(f"agent {agent!r}: {exc}") from exc
         # Fast path: the whole batch in one call when the actions are alike; any failure
@@ -618,25 +618,6 @@ def _collisions(old: np.ndarray, new: np.ndarray, distance: float) -> np.ndarray
     close = cx * cx + cy * cy <= distance * distance
     np.fill_diagonal(close, False)
     return np.any(close, axis=1)
-
-
-def _split_action(action: Any, task: NavTask) -> tuple[np.ndarray, tuple[Any, ...]]:
-    """``(k, (x_turn, x_forward))`` -> ``k`` int array [1] and the parameter tuple, as the
-    single env splits its action; the values are checked by ``NavTask.parse_actions``."""
-    try:
-        k, params = action
-        params = tuple(params)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"invalid action {action!r}: expected (k, (x_turn, x_forward)). {task._action_help()}"
-        ) from exc
-    k_arr = np.asarray(k)
-    if k_arr.ndim != 0:
-        raise ValueError(
-            f"invalid action {action!r}: the discrete action must be a scalar integer. "
-            f"{task._action_help()}"
-        )
-    return k_arr.reshape(1), params
 
 
 def parallel_env(**kwargs: Any) -> MultiUAVNavEnv:

@@ -222,6 +222,29 @@ class NavTask:
         )
 
     # ------------------------------------------------------------------ actions
+    def split_action(self, action: Any, *, single: bool) -> tuple[np.ndarray, tuple[Any, ...]]:
+        """``(k, (x_turn, x_forward))`` -> ``k`` as an array ([1] for a ``single`` action, [B]
+        for a batch) and the tuple of parameter arrays, for ``parse_actions``."""
+        shape = (
+            "(k, (x_turn, x_forward))" if single else "(k [B], (x_turn [B, 1], x_forward [B, 1]))"
+        )
+        try:
+            k, params = action
+            params = tuple(params)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(
+                f"invalid action {action!r}: expected {shape}. {self.action_help()}"
+            ) from exc
+        k_arr = np.asarray(k)
+        if single:
+            if k_arr.ndim != 0:
+                raise ValueError(
+                    f"invalid action {action!r}: the discrete action must be a scalar integer. "
+                    f"{self.action_help()}"
+                )
+            k_arr = k_arr.reshape(1)
+        return k_arr, params
+
     def parse_actions(self, k: Any, params: Any, action: Any) -> tuple[np.ndarray, np.ndarray]:
         """Validate a batch of hybrid actions; return ``k`` int64 [B] and the chosen action's
         parameter float64 [B]. Raises ValueError naming the action and the bounds."""
@@ -230,30 +253,30 @@ class NavTask:
             k_arr = np.asarray(k)
             par = [np.asarray(p, dtype=np.float32) for p in params]
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"invalid action {action!r}: {exc}. {self._action_help()}") from exc
+            raise ValueError(f"invalid action {action!r}: {exc}. {self.action_help()}") from exc
         if len(par) != self.num_actions:
             raise ValueError(
                 f"invalid action {action!r}: expected {self.num_actions} parameter arrays, "
-                f"got {len(par)}. {self._action_help()}"
+                f"got {len(par)}. {self.action_help()}"
             )
         if k_arr.shape != (b,) or not np.issubdtype(k_arr.dtype, np.integer):
             what = "an integer" if b == 1 else f"an integer array of shape ({b},)"
             raise ValueError(
                 f"invalid action {action!r}: the discrete action must be {what} in "
-                f"[0, {self.num_actions - 1}]. {self._action_help()}"
+                f"[0, {self.num_actions - 1}]. {self.action_help()}"
             )
         k_arr = k_arr.astype(np.int64)
         if np.any((k_arr < 0) | (k_arr >= self.num_actions)):
             raise ValueError(
                 f"invalid action {action!r}: discrete action {k_arr.tolist()} outside "
-                f"[0, {self.num_actions - 1}]. {self._action_help()}"
+                f"[0, {self.num_actions - 1}]. {self.action_help()}"
             )
         values = np.empty((b, self.num_actions), dtype=np.float32)
         for j, p in enumerate(par):
             if p.size != b:
                 raise ValueError(
                     f"invalid action {action!r}: parameter {j} ({ACTION_NAMES[j]}) has shape "
-                    f"{p.shape}, expected {(1,) if b == 1 else (b, 1)}. {self._action_help()}"
+                    f"{p.shape}, expected {(1,) if b == 1 else (b, 1)}. {self.action_help()}"
                 )
             values[:, j] = p.reshape(b)
         high = self._param_high
@@ -263,12 +286,13 @@ class NavTask:
             raise ValueError(
                 f"invalid action {action!r}: parameter {j} ({ACTION_NAMES[j]}, "
                 f"{PARAMETER_UNITS[j]}) = {float(values[row, j])} is outside "
-                f"[{-high[j]:.6g}, {high[j]:.6g}] or not finite. {self._action_help()}"
+                f"[{-high[j]:.6g}, {high[j]:.6g}] or not finite. {self.action_help()}"
             )
         chosen = values[np.arange(b), k_arr].astype(np.float64)
         return k_arr, chosen
 
-    def _action_help(self) -> str:
+    def action_help(self) -> str:
+        """What a valid action looks like, for error messages."""
         bounds = ", ".join(
             f"{n}: [{-h:.6g}, {h:.6g}] ({u})"
             for n, h, u in zip(ACTION_NAMES, self._param_high, PARAMETER_UNITS, strict=True)

@@ -145,7 +145,7 @@ class UAVNavEnv(gym.Env):
         return self._obs(), {}
 
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
-        k, params = self._split_action(action)
+        k, params = self._task.split_action(action, single=True)
         k_arr, param = self._task.parse_actions(k, params, action)
         reward, terminated, info = self._task.step(k_arr, param)
         if self.render_mode is not None:
@@ -154,23 +154,6 @@ class UAVNavEnv(gym.Env):
             self.render()
         step_info = {"is_success": bool(info["is_success"][0]), "crashed": bool(info["crashed"][0])}
         return self._obs(), float(reward[0]), bool(terminated[0]), False, step_info
-
-    def _split_action(self, action: Any) -> tuple[np.ndarray, Any]:
-        try:
-            k, params = action
-            params = tuple(params)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"invalid action {action!r}: expected (k, (x_turn, x_forward)). "
-                f"{self._task._action_help()}"
-            ) from exc
-        k_arr = np.asarray(k)
-        if k_arr.ndim != 0:
-            raise ValueError(
-                f"invalid action {action!r}: the discrete action must be a scalar integer. "
-                f"{self._task._action_help()}"
-            )
-        return k_arr.reshape(1), params
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {key: value[0] for key, value in self._task.observe().items()}

@@ -145,14 +145,7 @@ class UAVNavVectorEnv(VectorEnv):
     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if self._needs_reset:
             raise RuntimeError("call reset() before step()")
-        try:
-            k, params = actions
-            params = tuple(params)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"invalid actions {actions!r}: expected (k [N], (x_turn [N, 1], x_forward "
-                f"[N, 1])). {self._task._action_help()}"
-            ) from exc
+        k, params = self._task.split_action(actions, single=False)
         k_arr, param = self._task.parse_actions(k, params, actions)
         if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset.any():
             raise RuntimeError(

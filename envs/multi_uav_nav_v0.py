@@ -518,7 +518,9 @@ class MultiUAVNavEnv(ParallelEnv):
         param = np.empty(len(split))
         for j, (agent, (k_j, params)) in enumerate(zip(self.agents, split, strict=True)):
             try:
-                k_arr, p_arr = self._validators[1].parse_actions(k_j, params, actions[agent])
+                k_arr, p_arr = self._validators[1].parse_actions(
+                    k_j, params, actions[agent], single=True
+                )
             except ValueError as exc:
                 raise ValueError(f"agent {agent!r}: {exc}") from exc
             k[j], param[j] = k_arr[0], p_arr[0]

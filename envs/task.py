@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -29,6 +29,8 @@ PARAMETER_UNITS = ("angular acceleration, rad/s^2", "acceleration, m/s^2")
 OBSERVATION_MODES = ("full", "position")
 START_POSITION = (0.0, 0.0)
 START_HEADING = math.pi / 2  # facing straight up (+y)
+MAX_DRAWS = 10_000
+"""Rejection-sampling budget per goal or obstacle; options that exhaust it are refused."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +71,11 @@ class UAVNavConfig:
         check_number("crash_reward", self.crash_reward, positive=False)
         for name in ("field_half_size", "goal_radius", "stop_speed"):
             check_number(name, getattr(self, name), positive=True)
+        if self.require_stop and self.stop_speed > self.dynamics.max_speed:
+            raise ValueError(
+                f"stop_speed={self.stop_speed} exceeds dynamics.max_speed="
+                f"{self.dynamics.max_speed}: with require_stop every speed would qualify"
+            )
         if self.goal_radius >= self.field_half_size:
             raise ValueError(
                 f"goal_radius={self.goal_radius} must be smaller than "
@@ -114,6 +121,24 @@ def crashed_from_info(info: Any, shape: tuple[int, ...]) -> np.ndarray:
     return flags.reshape(shape)
 
 
+def rejection_sample(
+    draw: Callable[[], np.ndarray],
+    valid: Callable[[np.ndarray], bool],
+    what: str,
+    config: Any,
+    max_draws: int = MAX_DRAWS,
+) -> np.ndarray:
+    """The first ``draw()`` that is ``valid``; RuntimeError after ``max_draws`` failures."""
+    for _ in range(max_draws):
+        value = draw()
+        if valid(value):
+            return value
+    raise RuntimeError(
+        f"could not draw {what} in {max_draws} attempts: the options leave (almost) no room "
+        f"for it ({config})"
+    )
+
+
 class NavTask:
     """``B`` copies of a UAV navigation task (open field; subclasses add obstacles)."""
 
@@ -136,6 +161,15 @@ class NavTask:
         self._param_high = np.array(self.dyn.parameter_bounds, dtype=np.float32)
         self.action_space = self._make_action_space()
         self.observation_space = self._make_observation_space()
+        self._check_layout_possible()
+
+    def _check_layout_possible(self) -> None:
+        """Refuse options under which no episode can be drawn, at construction rather than
+        by a reset that never returns (one trial draw from a throwaway generator)."""
+        try:
+            self.sample_layout(np.random.default_rng(0), 0)
+        except RuntimeError as exc:
+            raise ValueError(f"{type(self).__name__}: {exc}") from exc
 
     # ------------------------------------------------------------------ layout hooks
     def fixed_circles(self) -> np.ndarray:
@@ -155,16 +189,28 @@ class NavTask:
         return self.sample_goal(rng, *self.layout(i))
 
     def sample_goal(
-        self, rng: np.random.Generator, circles: np.ndarray, rects: np.ndarray
+        self,
+        rng: np.random.Generator,
+        circles: np.ndarray,
+        rects: np.ndarray,
+        region: Callable[[np.ndarray], bool] | None = None,
+        max_draws: int = MAX_DRAWS,
     ) -> np.ndarray:
-        """A goal uniform in the field, outside the start's target area and with its whole
-        target area clear of obstacles (rejection sampling)."""
+        """A goal uniform in the field (and in ``region``, if given), outside the start's
+        target area and with its whole target area clear of obstacles. RuntimeError if
+        ``max_draws`` candidates all fail."""
         h, r = self.cfg.field_half_size, self.cfg.goal_radius
         start = np.asarray(START_POSITION)
-        while True:
-            goal = rng.uniform(-h, h, size=2)
-            if self.goal_is_free(goal, circles, rects) and np.hypot(*(goal - start)) > r:
-                return goal
+
+        def valid(goal: np.ndarray) -> bool:
+            return (
+                (region is None or region(goal))
+                and np.hypot(*(goal - start)) > r
+                and self.goal_is_free(goal, circles, rects)
+            )
+
+        draw = lambda: rng.uniform(-h, h, size=2)  # noqa: E731
+        return rejection_sample(draw, valid, "a goal", self.cfg, max_draws)
 
     def goal_is_free(self, goal: np.ndarray, circles: np.ndarray, rects: np.ndarray) -> bool:
         r = self.cfg.goal_radius
@@ -245,10 +291,15 @@ class NavTask:
             k_arr = k_arr.reshape(1)
         return k_arr, params
 
-    def parse_actions(self, k: Any, params: Any, action: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Validate a batch of hybrid actions; return ``k`` int64 [B] and the chosen action's
-        parameter float64 [B]. Raises ValueError naming the action and the bounds."""
+    def parse_actions(
+        self, k: Any, params: Any, action: Any, *, single: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Validate hybrid actions (``k`` and parameters from ``split_action``): one action
+        with parameters shaped (1,) if ``single``, else a batch with parameters [B, 1]. Return
+        ``k`` int64 [B] and the chosen action's parameter float64 [B]. Raises ValueError
+        naming the action and the bounds."""
         b = self.num
+        param_shape = (1,) if single else (b, 1)
         try:
             k_arr = np.asarray(k)
             par = [np.asarray(p, dtype=np.float32) for p in params]
@@ -273,10 +324,10 @@ class NavTask:
             )
         values = np.empty((b, self.num_actions), dtype=np.float32)
         for j, p in enumerate(par):
-            if p.size != b:
+            if p.shape != param_shape:
                 raise ValueError(
                     f"invalid action {action!r}: parameter {j} ({ACTION_NAMES[j]}) has shape "
-                    f"{p.shape}, expected {(1,) if b == 1 else (b, 1)}. {self.action_help()}"
+                    f"{p.shape}, expected {param_shape}. {self.action_help()}"
                 )
             values[:, j] = p.reshape(b)
         high = self._param_high

@@ -146,7 +146,7 @@ class UAVNavEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
         k, params = self._task.split_action(action, single=True)
-        k_arr, param = self._task.parse_actions(k, params, action)
+        k_arr, param = self._task.parse_actions(k, params, action, single=True)
         reward, terminated, info = self._task.step(k_arr, param)
         if self.render_mode is not None:
             self._trail.append(self._task.pos[0].copy())

@@ -9,11 +9,13 @@ from typing import ClassVar
 import numpy as np
 
 from envs import geometry
-from envs.task import START_POSITION, NavTask, UAVNavConfig, check_number
+from envs.task import START_POSITION, NavTask, UAVNavConfig, check_number, rejection_sample
 from envs.uav_nav import UAVNavEnv
 from envs.vector import UAVNavVectorEnv
 
 START_CLEARANCE = 15.0  # m between the start and the edge of any obstacle
+MAX_LAYOUTS = 20
+GOAL_DRAWS = 1_000  # goal candidates per layout before the layout is redrawn
 
 
 @dataclass(frozen=True)
@@ -56,14 +58,27 @@ class ClutterTask(NavTask):
         h = cfg.field_half_size
         start = np.asarray(START_POSITION)
         circles = self.circles[i]
-        for j in range(cfg.n_obstacles):
-            while True:
-                r = rng.uniform(*cfg.obstacle_radius)
-                c = rng.uniform(-h, h, size=2)
-                if np.hypot(*(c - start)) > r + START_CLEARANCE:
-                    break
-            circles[j] = (c[0], c[1], r)
-        return self.sample_goal(rng, circles, self.rects[0])
+
+        def draw() -> np.ndarray:
+            r = rng.uniform(*cfg.obstacle_radius)
+            c = rng.uniform(-h, h, size=2)
+            return np.array([c[0], c[1], r])
+
+        def clear_of_start(disc: np.ndarray) -> bool:
+            return np.hypot(*(disc[:2] - start)) > disc[2] + START_CLEARANCE
+
+        # Discs first, then the goal; a layout that leaves no room for a goal is redrawn.
+        for _ in range(MAX_LAYOUTS):
+            for j in range(cfg.n_obstacles):
+                circles[j] = rejection_sample(draw, clear_of_start, "an obstacle", cfg)
+            try:
+                return self.sample_goal(rng, circles, self.rects[0], max_draws=GOAL_DRAWS)
+            except RuntimeError:
+                continue
+        raise RuntimeError(
+            f"could not draw a layout with room for a goal in {MAX_LAYOUTS} attempts: the "
+            f"options leave (almost) no room for it ({cfg})"
+        )
 
     def _beam_offsets(self) -> np.ndarray:
         return 2.0 * math.pi * np.arange(self.cfg.n_beams) / self.cfg.n_beams

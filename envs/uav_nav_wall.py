@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from envs.task import NavTask, UAVNavConfig, check_number
+from envs.task import MAX_DRAWS, NavTask, UAVNavConfig, check_number
 from envs.uav_nav import UAVNavEnv
 from envs.vector import UAVNavVectorEnv
 
@@ -47,15 +48,21 @@ class WallTask(NavTask):
         return wall_rects(self.cfg.field_half_size)
 
     def sample_goal(
-        self, rng: np.random.Generator, circles: np.ndarray, rects: np.ndarray
+        self,
+        rng: np.random.Generator,
+        circles: np.ndarray,
+        rects: np.ndarray,
+        region: Callable[[np.ndarray], bool] | None = None,
+        max_draws: int = MAX_DRAWS,
     ) -> np.ndarray:
         """With probability ``behind_fraction`` a goal behind the wall, else one in front;
         uniform within that part of the field and clear of the wall."""
-        behind = rng.random() < self.cfg.behind_fraction
-        while True:
-            goal = super().sample_goal(rng, circles, rects)
-            if (goal[1] > WALL_Y[1]) == behind:
-                return goal
+        behind = bool(rng.random() < self.cfg.behind_fraction)
+
+        def side(goal: np.ndarray) -> bool:
+            return (goal[1] > WALL_Y[1]) == behind and (region is None or region(goal))
+
+        return super().sample_goal(rng, circles, rects, region=side, max_draws=max_draws)
 
 
 class UAVNavWallEnv(UAVNavEnv):

@@ -170,7 +170,11 @@ class UAVNavVectorEnv(VectorEnv):
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             idx = np.flatnonzero(done)
-            info_out["final_obs"] = _masked(obs, done)
+            # As SyncVectorEnv: an object array holding each finished copy's observation.
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in idx.tolist():
+                final_obs[i] = {key: value[i] for key, value in obs.items()}
+            info_out["final_obs"] = final_obs
             info_out["_final_obs"] = done.copy()
             final_info = {key: np.where(done, value, False) for key, value in info.items()}
             final_info.update({f"_{key}": done.copy() for key in info})
@@ -179,6 +183,8 @@ class UAVNavVectorEnv(VectorEnv):
             self._task.reset(idx, [self._rngs[i] for i in idx.tolist()])
             self._steps[idx] = 0
             obs = self._task.observe()
+            # A copy reset in this step reports its (empty) reset info at the top level.
+            stepped = stepped & ~done
         for key, value in info.items():
             info_out[key] = value & stepped
             info_out[f"_{key}"] = stepped.copy()
@@ -206,10 +212,3 @@ class UAVNavVectorEnv(VectorEnv):
                 )
             )
         return tuple(frames)
-
-
-def _masked(obs: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
-    """Copies of ``obs`` with rows outside ``mask`` zeroed (the final observations)."""
-    return {
-        key: np.where(mask[:, None], value, 0).astype(value.dtype) for key, value in obs.items()
-    }

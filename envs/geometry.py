@@ -111,18 +111,20 @@ def ray_ranges(
     best = np.clip(np.minimum(tx, ty), 0.0, None)
     if circles.shape[1]:
         # |o + t d - c|^2 = r^2 with |d| = 1: t = -q - sqrt(q^2 - c'), q = d.(o - c).
-        rx = (ox - circles[..., 0])[:, None, :]  # [B, 1, M]
-        ry = (oy - circles[..., 1])[:, None, :]
-        cq = rx * rx + ry * ry - circles[:, None, :, 2] ** 2
-        bq = rx * dx[..., None] + ry * dy[..., None]  # [B, N, M]
-        disc = bq * bq - cq
-        t = -bq - np.sqrt(np.maximum(disc, 0.0))
-        t = np.where((disc >= 0.0) & (t >= 0.0), t, np.inf)
-        t = np.where(cq <= 0.0, 0.0, t)  # origin inside a circle
-        best = np.minimum(best, np.min(t, axis=-1))
-    direction = np.stack([dx, dy], axis=-1)
-    o = np.broadcast_to(origin[:, None, :], (b, n, 2))
+        # Discs on the leading axis ([M, B, N]): NumPy reduces a short trailing axis slowly.
+        lead = np.moveaxis(circles, 1, 0)  # [M, B or 1, 3]
+        rx = (origin[:, 0] - lead[..., 0])[..., None]  # [M, B, 1]
+        ry = (origin[:, 1] - lead[..., 1])[..., None]
+        cq = rx * rx + ry * ry - lead[..., 2, None] ** 2
+        q = rx * dx + ry * dy  # [M, B, N]
+        disc = q * q - cq
+        ahead = (disc >= 0.0) & (q <= 0.0)
+        t = np.where(ahead, -q - np.sqrt(np.maximum(disc, 0.0)), np.inf)
+        t = np.where(cq <= 0.0, 0.0, t)  # origin inside the disc
+        best = np.minimum(best, np.min(t, axis=0))
     if rects.shape[1]:
+        direction = np.stack([dx, dy], axis=-1)
+        o = np.broadcast_to(origin[:, None, :], (b, n, 2))
         flat_o = o.reshape(-1, 2)
         flat_d = direction.reshape(-1, 2)
         flat_r = np.broadcast_to(rects[:, None], (b, n, *rects.shape[1:])).reshape(b * n, -1, 4)

@@ -38,9 +38,7 @@ def summarise(path: Path) -> str:
     for group, name, per_call, median, rate in rows:
         ref = base.get(group)
         ratio = f"{rate / ref:.1f}x" if ref else "-"
-        lines.append(
-            f"| `{name}` | {per_call} | {median * 1e6:,.0f} µs | {rate:,.0f} | {ratio} |"
-        )
+        lines.append(f"| `{name}` | {per_call} | {median * 1e6:,.0f} µs | {rate:,.0f} | {ratio} |")
     return "\n".join(lines)
 
 

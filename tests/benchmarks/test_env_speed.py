@@ -16,10 +16,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import envs  # noqa: F401  (registers the ids)
+import envs
 from envs.vector import UAVNavVectorEnv
 
-ENV_ID = "PAMDP/UAVNav-v0"
+ENV_IDS = sorted(envs.ENV_IDS)
 N_ACTION_BATCHES = 64
 WARMUP_STEPS = 150
 
@@ -41,9 +41,10 @@ def _action_batches(space: gym.spaces.Tuple, n: int, count: int, seed: int) -> l
     return batches
 
 
-@pytest.mark.benchmark(group="env-step")
-def test_single_env_step(benchmark: Any) -> None:
-    env = gym.make(ENV_ID)
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_single_env_step(benchmark: Any, env_id: str) -> None:
+    benchmark.group = f"env-step {env_id}"
+    env = gym.make(env_id)
     env.reset(seed=0)
     actions = [
         (np.int64(k[0]), (p[0][0], p[1][0]))
@@ -69,10 +70,11 @@ def test_single_env_step(benchmark: Any) -> None:
     assert env.observation_space.contains(obs)
 
 
-@pytest.mark.benchmark(group="env-step")
 @pytest.mark.parametrize("num_envs", [1, 64, 1024])
-def test_vector_env_step(benchmark: Any, num_envs: int) -> None:
-    vec = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_vector_env_step(benchmark: Any, env_id: str, num_envs: int) -> None:
+    benchmark.group = f"env-step {env_id}"
+    vec = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
     assert isinstance(vec, UAVNavVectorEnv)
     vec.reset(seed=0)
     actions = _action_batches(vec.single_action_space, num_envs, N_ACTION_BATCHES, 1)

@@ -23,7 +23,7 @@ from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from envs import geometry
 from envs.dynamics import UAVDynamics, step_uav
 from envs.rendering import BACKGROUND, OUTSIDE, Canvas, HumanWindow
-from envs.task import START_HEADING, NavTask, UAVNavConfig, make_config
+from envs.task import START_HEADING, GoalEnvMethods, NavTask, UAVNavConfig, make_config
 
 MAX_AGENTS = 8
 AGENT_FEATURES = 5  # per other agent: dx, dy, dvx, dvy, active
@@ -134,7 +134,7 @@ def start_positions(cfg: MultiUAVNavConfig) -> np.ndarray:
     return cfg.start_radius * np.stack([np.cos(angle), np.sin(angle)], axis=1)
 
 
-class MultiUAVNavEnv(ParallelEnv):
+class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
     """
     ## Description
 
@@ -333,17 +333,6 @@ class MultiUAVNavEnv(ParallelEnv):
             np.tile(one_high, self.n).astype(np.float32),
             dtype=np.float32,
         )
-
-    # ------------------------------------------------------------------ goal-env methods
-    # Vectorised over leading dimensions; the single env's rules (NavTask).
-    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_reward(achieved_goal, desired_goal, info)
-
-    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_terminated(achieved_goal, desired_goal, info)
-
-    def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_truncated(achieved_goal, desired_goal, info)
 
     # ------------------------------------------------------------------ randomness
     @property

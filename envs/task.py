@@ -448,3 +448,19 @@ class NavTask:
             "achieved_goal": self.achieved_goal(),
             "desired_goal": self.desired_goal(),
         }
+
+
+class GoalEnvMethods:
+    """The goal-env methods of an env that holds its rules in a ``NavTask`` (``self._task``),
+    vectorised over leading dimensions (HER buffers and SB3's ``HerReplayBuffer`` call them)."""
+
+    _task: NavTask
+
+    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        return self._task.compute_reward(achieved_goal, desired_goal, info)
+
+    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        return self._task.compute_terminated(achieved_goal, desired_goal, info)
+
+    def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
+        return self._task.compute_truncated(achieved_goal, desired_goal, info)

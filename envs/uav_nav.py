@@ -9,10 +9,10 @@ import numpy as np
 from gymnasium import spaces
 
 from envs.rendering import HumanWindow, draw_frame
-from envs.task import NavTask, make_config
+from envs.task import GoalEnvMethods, NavTask, make_config
 
 
-class UAVNavEnv(gym.Env):
+class UAVNavEnv(GoalEnvMethods, gym.Env):
     """
     ## Description
 
@@ -123,16 +123,6 @@ class UAVNavEnv(gym.Env):
     def task(self) -> NavTask:
         """The batched task state (a batch of one); read it, do not modify it."""
         return self._task
-
-    # Goal-env methods, vectorised over leading dimensions (HER and SB3's HerReplayBuffer).
-    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_reward(achieved_goal, desired_goal, info)
-
-    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_terminated(achieved_goal, desired_goal, info)
-
-    def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_truncated(achieved_goal, desired_goal, info)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

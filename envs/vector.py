@@ -17,12 +17,12 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from envs.rendering import draw_frame
-from envs.task import NavTask, make_config
+from envs.task import GoalEnvMethods, NavTask, make_config
 
 AUTORESET_MODES = tuple(m.value for m in AutoresetMode)
 
 
-class UAVNavVectorEnv(VectorEnv):
+class UAVNavVectorEnv(GoalEnvMethods, VectorEnv):
     """``num_envs`` copies of a navigation env; see :class:`envs.uav_nav.UAVNavEnv`.
 
     Args:
@@ -86,15 +86,6 @@ class UAVNavVectorEnv(VectorEnv):
     def task(self) -> NavTask:
         """The batched task state; read it, do not modify it."""
         return self._task
-
-    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_reward(achieved_goal, desired_goal, info)
-
-    def compute_terminated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_terminated(achieved_goal, desired_goal, info)
-
-    def compute_truncated(self, achieved_goal: Any, desired_goal: Any, info: Any) -> np.ndarray:
-        return self._task.compute_truncated(achieved_goal, desired_goal, info)
 
     def reset(
         self,

@@ -1,0 +1,212 @@
+"""The algorithm contract (DESIGN section 3) and the helpers every algorithm shares.
+
+An algorithm object trains a *population* of ``S`` independent agents, one per seed. Shapes:
+``S`` members, ``E`` env copies per member, ``N`` sampled transitions, ``P`` action
+parameters in total (agent scale [-1, 1]), ``K`` discrete actions.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from algorithms.replay import EpisodeBatch, HERConfig
+
+
+@dataclass(frozen=True)
+class GoalFunctions:
+    """The env's goal-env methods, which HER needs to recompute rewards and terminations."""
+
+    compute_reward: Callable[[np.ndarray, np.ndarray, Any], np.ndarray]
+    compute_terminated: Callable[[np.ndarray, np.ndarray, Any], np.ndarray]
+
+
+@runtime_checkable
+class Algorithm(Protocol):
+    """What the training loop, the evaluation and the contract tests rely on."""
+
+    Config: ClassVar[type]
+    num_members: int
+
+    def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``obs`` arrays [S, E, ...] -> ``k`` int64 [S, E], ``x`` float32 [S, E, P] in
+        [-1, 1] (every action's parameters; the env uses only those of ``k``)."""
+        ...
+
+    def store_episode(self, batch: EpisodeBatch) -> None:
+        """One finished episode per member and env copy (padded, with lengths)."""
+        ...
+
+    def update(self, n: int) -> dict[str, np.ndarray]:
+        """``n`` gradient steps for every member; per-member metrics, each float [S]."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+
+@dataclass(frozen=True)
+class OffPolicyConfig:
+    """Hyperparameters shared by the off-policy algorithms (see docs/hyperparameters.md)."""
+
+    hidden: tuple[int, ...] = (128, 64)
+    """Hidden layer sizes of every network."""
+    lr_critic: float = 1e-2
+    """Adam learning rate of the Q-network (paper: 1e-2)."""
+    lr_actor: float = 1e-3
+    """Adam learning rate of the parameter actor (paper: 1e-3)."""
+    batch_size: int = 128
+    """Transitions per gradient step and member (paper: 128)."""
+    buffer_size: int = 50_000
+    """Replay capacity per member, real and relabelled transitions (paper: 50 000)."""
+    gamma: float = 0.98
+    """Discount factor (not stated in the paper; HER's value for 50-100 step tasks)."""
+    tau: float = 0.05
+    """Polyak rate of the target networks, per gradient step."""
+    epsilon_start: float = 1.0
+    """Probability of a uniform random hybrid action at the first episode."""
+    epsilon_end: float = 0.1
+    """... decayed linearly to this value ..."""
+    epsilon_episodes: int = 50
+    """... over this many episodes."""
+    noise_std: float = 0.1
+    """Std of the Gaussian noise on the actor's parameters when exploring (agent scale)."""
+    grad_clip: float = 10.0
+    """Per-member gradient-norm clip of each network."""
+    her: HERConfig = field(default_factory=HERConfig)
+    """Hindsight relabelling: strategy and m (paper: future, m = 4)."""
+
+    def __post_init__(self) -> None:
+        for name in ("lr_critic", "lr_actor", "tau", "noise_std", "grad_clip"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not 0.0 <= self.gamma < 1.0:
+            raise ValueError(f"gamma must be in [0, 1), got {self.gamma!r}")
+        for name in ("batch_size", "buffer_size", "epsilon_episodes"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if not (0.0 <= self.epsilon_end <= self.epsilon_start <= 1.0):
+            raise ValueError(
+                "need 0 <= epsilon_end <= epsilon_start <= 1, got "
+                f"{self.epsilon_start!r}, {self.epsilon_end!r}"
+            )
+        if not self.hidden or any(not isinstance(h, int) or h < 1 for h in self.hidden):
+            raise ValueError(
+                f"hidden must be a non-empty tuple of positive ints, got {self.hidden}"
+            )
+
+    def epsilon(self, episode: int) -> float:
+        """Exploration rate at training episode ``episode`` (0-based): linear decay."""
+        frac = min(1.0, episode / self.epsilon_episodes)
+        return self.epsilon_start + frac * (self.epsilon_end - self.epsilon_start)
+
+
+class HybridActionSpec:
+    """The layout of a hybrid action space ``Tuple((Discrete(K), Tuple((Box_0, ...))))`` and
+    the rescaling between the agents' [-1, 1] parameters and the env's real units."""
+
+    def __init__(self, action_space: spaces.Space) -> None:
+        if not (
+            isinstance(action_space, spaces.Tuple)
+            and len(action_space) == 2
+            and isinstance(action_space[0], spaces.Discrete)
+            and isinstance(action_space[1], spaces.Tuple)
+            and all(isinstance(b, spaces.Box) for b in action_space[1])
+            and len(action_space[1]) == action_space[0].n
+        ):
+            raise TypeError(
+                "expected a hybrid action space Tuple((Discrete(K), Tuple((Box_0, ..., "
+                f"Box_K-1)))), got {action_space}"
+            )
+        boxes = list(action_space[1])
+        self.num_actions = int(action_space[0].n)
+        self.box_shapes = [b.shape for b in boxes]
+        sizes = [int(np.prod(b.shape)) for b in boxes]
+        self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self.num_params = int(self.offsets[-1])
+        self.low = np.concatenate([b.low.ravel() for b in boxes]).astype(np.float32)
+        self.high = np.concatenate([b.high.ravel() for b in boxes]).astype(np.float32)
+        if not (np.all(np.isfinite(self.low)) and np.all(np.isfinite(self.high))):
+            raise ValueError("every parameter Box must be bounded")
+        self._mid = (self.high + self.low) / 2
+        self._half = (self.high - self.low) / 2
+
+    def to_env(self, k: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """``k`` int64 [N], ``x`` [N, P] in [-1, 1] -> a batched env action in real units."""
+        real = np.clip(self._mid + self._half * x, self.low, self.high).astype(np.float32)
+        params = tuple(
+            real[:, self.offsets[j] : self.offsets[j + 1]].reshape(-1, *self.box_shapes[j])
+            for j in range(self.num_actions)
+        )
+        return np.asarray(k, dtype=np.int64), params
+
+    def action_mask(self) -> np.ndarray:
+        """bool [K, P]: which parameters belong to each action."""
+        mask = np.zeros((self.num_actions, self.num_params), dtype=bool)
+        for j in range(self.num_actions):
+            mask[j, self.offsets[j] : self.offsets[j + 1]] = True
+        return mask
+
+
+class GoalInputSpec:
+    """Network inputs from a goal-env ``Dict`` observation: ``observation`` as it is (the envs
+    scale it) and ``desired_goal`` rescaled to [-1, 1] by its Box bounds."""
+
+    def __init__(self, observation_space: spaces.Space) -> None:
+        if not (
+            isinstance(observation_space, spaces.Dict)
+            and {"observation", "achieved_goal", "desired_goal"} <= set(observation_space.spaces)
+        ):
+            raise TypeError(
+                "expected a goal-env Dict(observation, achieved_goal, desired_goal) observation "
+                f"space, got {observation_space}"
+            )
+        obs_box = observation_space["observation"]
+        goal_box = observation_space["desired_goal"]
+        self.obs_dim = int(np.prod(obs_box.shape))
+        self.goal_dim = int(np.prod(goal_box.shape))
+        self._goal_mid = ((goal_box.high + goal_box.low) / 2).astype(np.float32).ravel()
+        self._goal_half = ((goal_box.high - goal_box.low) / 2).astype(np.float32).ravel()
+
+    def goal(self, desired_goal: np.ndarray) -> np.ndarray:
+        """float32 [..., G] goals in [-1, 1]."""
+        return ((desired_goal - self._goal_mid) / self._goal_half).astype(np.float32)
+
+
+def member_rngs(seeds: Sequence[int], stream: int) -> list[np.random.Generator]:
+    """One NumPy generator per member for the named ``stream`` (exploration, replay, ...),
+    derived from that member's seed alone."""
+    return [np.random.default_rng(np.random.SeedSequence([int(s), stream])) for s in seeds]
+
+
+def soft_update(targets: list[torch.Tensor], sources: list[torch.Tensor], tau: float) -> None:
+    """Polyak averaging of every target tensor in one fused call: t <- t + tau (s - t)."""
+    with torch.no_grad():
+        torch._foreach_lerp_(targets, sources, tau)
+
+
+def clip_grad_per_member(params: Sequence[torch.Tensor], max_norm: float) -> torch.Tensor:
+    """Scale each member's gradient (the slice ``[s]`` of every parameter) to norm at most
+    ``max_norm``; return the norms before clipping, float [S]. Members never share a clip."""
+    grads = [p.grad for p in params if p.grad is not None]
+    sq = torch.stack([g.pow(2).flatten(1).sum(1) for g in grads]).sum(0)
+    norm = sq.sqrt()
+    scale = (max_norm / (norm + 1e-6)).clamp(max=1.0)
+    for g in grads:
+        g.mul_(scale.view(-1, *([1] * (g.dim() - 1))))
+    return norm
+
+
+def finite_members(params: Sequence[torch.Tensor]) -> torch.Tensor:
+    """bool [S]: every parameter of the member is finite."""
+    ok = torch.stack([torch.isfinite(p.detach()).flatten(1).all(1) for p in params])
+    return ok.all(0)

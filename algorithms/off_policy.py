@@ -1,0 +1,181 @@
+"""The machinery every off-policy algorithm shares: replay with HER, epsilon-greedy hybrid
+exploration with Gaussian parameter noise (paper Algorithm 1), the update loop and divergence
+tracking. An algorithm subclasses :class:`OffPolicyAgent` and writes only ``build``,
+``greedy`` and ``train_step`` (the Stable-Baselines3 habit: the loop lives once)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from algorithms.base import (
+    GoalFunctions,
+    GoalInputSpec,
+    HybridActionSpec,
+    OffPolicyConfig,
+    member_rngs,
+)
+from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
+
+EXPLORE_STREAM = 101
+REPLAY_STREAM = 102
+
+
+class OffPolicyAgent:
+    """A population of ``len(seeds)`` independent off-policy agents."""
+
+    Config: ClassVar[type[OffPolicyConfig]] = OffPolicyConfig
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        config: OffPolicyConfig,
+        seeds: Sequence[int],
+        device: str = "cpu",
+        *,
+        goal_fns: GoalFunctions | None = None,
+    ) -> None:
+        if not isinstance(config, self.Config):
+            raise TypeError(f"{type(self).__name__} needs a {self.Config.__name__}, got {config!r}")
+        if len(seeds) < 1:
+            raise ValueError("seeds must name at least one member")
+        if config.her.m > 0 and goal_fns is None:
+            raise ValueError(
+                f"HER ({config.her}) needs the env's goal functions: pass "
+                "goal_fns=GoalFunctions(env.compute_reward, env.compute_terminated)"
+            )
+        self.cfg = config
+        self.seeds = [int(s) for s in seeds]
+        self.num_members = len(self.seeds)
+        self.device = torch.device(device)
+        self.actions = HybridActionSpec(action_space)
+        self.inputs = GoalInputSpec(observation_space)
+        self._explore_rngs = member_rngs(self.seeds, EXPLORE_STREAM)
+        self._replay_rngs = member_rngs(self.seeds, REPLAY_STREAM)
+        self.replay = PopulationReplay(
+            self.num_members,
+            config.buffer_size,
+            self.inputs.obs_dim,
+            self.inputs.goal_dim,
+            self.actions.num_params,
+            config.her,
+            goal_fns.compute_reward if goal_fns else None,
+            goal_fns.compute_terminated if goal_fns else None,
+        )
+        self.episodes = 0
+        self.diverged = np.zeros(self.num_members, dtype=bool)
+        self.build()
+
+    # ---------------------------------------------------------------- written by subclasses
+    def build(self) -> None:
+        """Create networks, targets and optimisers (member ``s`` from its own generators)."""
+        raise NotImplementedError
+
+    def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """float32 [S, E, D], [S, E, G] -> greedy ``k`` int64 [S, E], ``x`` [S, E, P]."""
+        raise NotImplementedError
+
+    def train_step(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """One gradient step for all members; per-member losses, float [S]."""
+        raise NotImplementedError
+
+    def networks(self) -> dict[str, torch.nn.Module]:
+        """The modules saved by ``state_dict`` (online and target networks)."""
+        raise NotImplementedError
+
+    def optimisers(self) -> dict[str, torch.optim.Optimizer]:
+        raise NotImplementedError
+
+    # ---------------------------------------------------------------- shared
+    def _tensor(self, array: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(array, device=self.device)
+
+    def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
+        o = self._tensor(np.asarray(obs["observation"], dtype=np.float32))
+        g = self._tensor(self.inputs.goal(np.asarray(obs["desired_goal"], dtype=np.float32)))
+        s, e = o.shape[:2]
+        if s != self.num_members:
+            raise ValueError(f"obs has {s} members, the population has {self.num_members}")
+        with torch.no_grad():
+            k_t, x_t = self.greedy(o, g)
+        k = k_t.cpu().numpy().astype(np.int64)
+        x = x_t.cpu().numpy().astype(np.float32)
+        if explore:
+            eps = self.cfg.epsilon(self.episodes)
+            p, n_act = self.actions.num_params, self.actions.num_actions
+            for m, rng in enumerate(self._explore_rngs):
+                noise = rng.normal(0.0, self.cfg.noise_std, size=(e, p))
+                uniform = rng.random(e) < eps
+                rand_k = rng.integers(0, n_act, size=e)
+                rand_x = rng.uniform(-1.0, 1.0, size=(e, p))
+                x[m] = np.where(uniform[:, None], rand_x, np.clip(x[m] + noise, -1.0, 1.0))
+                k[m] = np.where(uniform, rand_k, k[m])
+        return k, x
+
+    def store_episode(self, batch: EpisodeBatch) -> None:
+        self.replay.store(batch, self._replay_rngs)
+        self.episodes += 1
+
+    def _sample(self) -> dict[str, torch.Tensor]:
+        b: TransitionBatch = self.replay.sample(self.cfg.batch_size, self._replay_rngs)
+        return {
+            "obs": self._tensor(b.observation),
+            "goal": self._tensor(self.inputs.goal(b.desired_goal)),
+            "k": self._tensor(b.k),
+            "x": self._tensor(b.x),
+            "reward": self._tensor(b.reward),
+            "next_obs": self._tensor(b.next_observation),
+            "terminated": self._tensor(b.terminated),
+        }
+
+    def update(self, n: int) -> dict[str, np.ndarray]:
+        totals: dict[str, torch.Tensor] = {}
+        for _ in range(n):
+            metrics = self.train_step(self._sample())
+            for key, value in metrics.items():
+                totals[key] = totals.get(key, 0.0) + value.detach()
+        out = {
+            key: (value / max(n, 1)).cpu().numpy().astype(np.float64)
+            for key, value in totals.items()
+        }
+        finite = np.ones(self.num_members, dtype=bool)
+        for value in out.values():
+            finite &= np.isfinite(value)
+        for module in self.networks().values():
+            for p in module.parameters():
+                finite &= torch.isfinite(p.detach()).flatten(1).all(1).cpu().numpy()
+        self.diverged |= ~finite
+        out["diverged"] = self.diverged.astype(np.float64)
+        return out
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "seeds": list(self.seeds),
+            "episodes": self.episodes,
+            "diverged": self.diverged.copy(),
+            "networks": {k: m.state_dict() for k, m in self.networks().items()},
+            "optimisers": {k: o.state_dict() for k, o in self.optimisers().items()},
+            "explore_rngs": [r.bit_generator.state for r in self._explore_rngs],
+            "replay_rngs": [r.bit_generator.state for r in self._replay_rngs],
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if list(state["seeds"]) != self.seeds:
+            raise ValueError(
+                f"state is for seeds {state['seeds']}, this population has {self.seeds}"
+            )
+        self.episodes = int(state["episodes"])
+        self.diverged = np.asarray(state["diverged"], dtype=bool).copy()
+        for key, module in self.networks().items():
+            module.load_state_dict(state["networks"][key])
+        for key, opt in self.optimisers().items():
+            opt.load_state_dict(state["optimisers"][key])
+        for rng, st in zip(self._explore_rngs, state["explore_rngs"], strict=True):
+            rng.bit_generator.state = st
+        for rng, st in zip(self._replay_rngs, state["replay_rngs"], strict=True):
+            rng.bit_generator.state = st

@@ -115,6 +115,11 @@ class OffPolicyAgent:
                 rand_x = rng.uniform(-1.0, 1.0, size=(e, p))
                 x[m] = np.where(uniform[:, None], rand_x, np.clip(x[m] + noise, -1.0, 1.0))
                 k[m] = np.where(uniform, rand_k, k[m])
+        # A diverged member (non-finite weights) keeps acting, harmlessly, so the population
+        # can go on; it is reported and never averaged in.
+        self.diverged |= ~np.isfinite(x).all(axis=(1, 2))
+        x[self.diverged] = 0.0
+        k[self.diverged] = 0
         return k, x
 
     def store_episode(self, batch: EpisodeBatch) -> None:

@@ -9,11 +9,17 @@ from __future__ import annotations
 
 import importlib
 
+from algorithms.dqn_discrete import DQNDiscrete
+from algorithms.mpdqn import MPDQN
+from algorithms.paddpg import PADDPG
 from algorithms.pdqn import PDQN
 from algorithms.random_agent import RandomAgent
 
 REGISTRY: dict[str, type] = {
     "pdqn": PDQN,
+    "mpdqn": MPDQN,
+    "dqn-discrete": DQNDiscrete,
+    "paddpg": PADDPG,
     "random": RandomAgent,
 }
 

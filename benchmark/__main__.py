@@ -103,7 +103,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     last = ev["episode"] == ev["episode"].max()
     wall = result.wall_s / len(args.seeds)
     print(f"\n{label} on {args.env}: {args.episodes} episodes, seeds {args.seeds}")
-    print(f"{'seed':>6} {'success':>8} {'steps':>7} {'diverged':>9}")
+    # Members train in one process, so each seed's share of the wall time is the same.
+    print(f"{'seed':>6} {'success':>8} {'steps':>7} {'wall_s':>7} {'diverged':>9}")
     for seed, rate, steps, div in zip(
         ev["seed"][last],
         ev["success_rate"][last],
@@ -112,7 +113,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         strict=True,
     ):
         steps_text = "-" if math.isnan(steps) else f"{steps:.1f}"
-        print(f"{seed:>6} {rate:>8.3f} {steps_text:>7} {bool(div)!s:>9}")
+        print(f"{seed:>6} {rate:>8.3f} {steps_text:>7} {wall:>7.1f} {bool(div)!s:>9}")
     ok = ~result.diverged
     rates = ev["success_rate"][last][ok]
     print(

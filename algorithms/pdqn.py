@@ -47,8 +47,11 @@ class PDQN(OffPolicyAgent):
         self._actor_params = list(self.actor.parameters())
         self._online = self._critic_params + self._actor_params
         self._targets = list(self.critic_target.parameters()) + list(self.actor_target.parameters())
-        self.critic_opt = torch.optim.Adam(self._critic_params, lr=cfg.lr_critic, fused=True)
-        self.actor_opt = torch.optim.Adam(self._actor_params, lr=cfg.lr_actor, fused=True)
+        # foreach, not fused, Adam: CPU fused Adam rounds a tensor's vectorised body and its
+        # scalar tail differently, so a member's update would depend on the population size
+        # (a last-layer bias has S*K elements); foreach Adam is bitwise per member.
+        self.critic_opt = torch.optim.Adam(self._critic_params, lr=cfg.lr_critic, foreach=True)
+        self.actor_opt = torch.optim.Adam(self._actor_params, lr=cfg.lr_actor, foreach=True)
 
     def networks(self) -> dict[str, torch.nn.Module]:
         return {

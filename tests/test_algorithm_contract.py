@@ -111,8 +111,7 @@ def test_member_trained_in_a_population_equals_member_trained_alone(name: str) -
     )
     solo = parameters_of_member(alone.agent, 0)
     for key, value in parameters_of_member(population.agent, 2).items():
-        # Batched matmuls of 4 members and of 1 may round differently in the last bit.
-        torch.testing.assert_close(value, solo[key], rtol=1e-5, atol=1e-6, msg=key)
+        assert torch.equal(value, solo[key]), key
 
 
 @pytest.mark.parametrize("name", ALGORITHMS)

@@ -1,0 +1,78 @@
+"""MP-DQN (Bester, James & Konidaris 2019, "Multi-Pass Q-Networks for Deep Reinforcement
+Learning with Parameterised Action Spaces"), population-batched.
+
+The same networks as P-DQN (:mod:`algorithms.pdqn`): an actor ``x = pi(s||g)`` proposing every
+action's parameters and a critic ``Q(s||g, x) -> R^K``. P-DQN feeds the critic all parameters
+at once, so ``Q_k`` depends on (and its gradient flows into) the parameters of other actions
+``j != k``. MP-DQN evaluates the critic ``K`` times: pass ``j`` gets ``x`` with only action
+``j``'s parameters kept (the others zeroed, :meth:`HybridActionSpec.action_mask`), and ``Q_j``
+is read from pass ``j``'s ``j``-th output. The ``K`` passes are one batched forward: the batch
+is expanded to ``[S, N*K, ...]`` and the diagonal of the ``[S, N, K, K]`` output is taken.
+
+Critic target ``y = r + gamma (1 - terminated) max_k Q'_MP(s'||g, pi'(s'||g))``; actor loss
+``-sum_k Q_MP(s||g, pi(s||g))``, as P-DQN with the multi-pass Q.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import torch
+
+from algorithms.base import OffPolicyConfig, clip_grad_per_member, soft_update
+from algorithms.networks import PopulationMLP
+from algorithms.pdqn import PDQN
+
+
+class MPDQN(PDQN):
+    """Population MP-DQN; the networks, streams and optimisers are P-DQN's."""
+
+    Config: ClassVar[type[OffPolicyConfig]] = OffPolicyConfig
+
+    def build(self) -> None:
+        super().build()
+        # float [K, P]: row j keeps action j's parameters.
+        self._mask = torch.as_tensor(
+            self.actions.action_mask(), dtype=torch.float32, device=self.device
+        )
+
+    def multi_pass_q(
+        self, critic: PopulationMLP, obs: torch.Tensor, goal: torch.Tensor, x: torch.Tensor
+    ) -> torch.Tensor:
+        """float32 [S, N, D], [S, N, G], [S, N, P] -> Q [S, N, K], one forward of N*K rows."""
+        s, n, d = obs.shape
+        k = self.actions.num_actions
+        obs_k = obs.unsqueeze(2).expand(s, n, k, d).reshape(s, n * k, d)
+        goal_k = goal.unsqueeze(2).expand(s, n, k, goal.shape[-1]).reshape(s, n * k, -1)
+        x_k = (x.unsqueeze(2) * self._mask).reshape(s, n * k, -1)  # pass j: only x_j kept
+        q = critic(obs_k, goal_k, x_k).view(s, n, k, k)  # [..., pass j, output i]
+        return torch.diagonal(q, dim1=-2, dim2=-1)  # Q_j from pass j's j-th output
+
+    def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        x = torch.tanh(self.actor(obs, goal))
+        return self.multi_pass_q(self.critic, obs, goal, x).argmax(-1), x
+
+    def train_step(self, b: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        cfg = self.cfg
+        with torch.no_grad():
+            x_next = torch.tanh(self.actor_target(b["next_obs"], b["goal"]))
+            q_next = self.multi_pass_q(self.critic_target, b["next_obs"], b["goal"], x_next)
+            target = b["reward"] + cfg.gamma * (1.0 - b["terminated"]) * q_next.amax(-1)
+        q_all = self.multi_pass_q(self.critic, b["obs"], b["goal"], b["x"])
+        q = q_all.gather(-1, b["k"].unsqueeze(-1)).squeeze(-1)
+        critic_loss = (q - target).pow(2).mean(1)  # [S]
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.sum().backward()  # members' losses are independent: sum = per-member grads
+        clip_grad_per_member(self._critic_params, cfg.grad_clip)
+        self.critic_opt.step()
+
+        x_pi = torch.tanh(self.actor(b["obs"], b["goal"]))
+        q_pi = self.multi_pass_q(self.critic, b["obs"], b["goal"], x_pi)
+        actor_loss = -q_pi.sum(-1).mean(1)  # [S]
+        grads = torch.autograd.grad(actor_loss.sum(), self._actor_params)
+        for param, grad in zip(self._actor_params, grads, strict=True):
+            param.grad = grad
+        clip_grad_per_member(self._actor_params, cfg.grad_clip)
+        self.actor_opt.step()
+        soft_update(self._targets, self._online, cfg.tau)
+        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach()}

@@ -83,48 +83,51 @@ def make_agent(
     return algo_cls(env.observation_space, env.action_space, algo_config, seeds, goal_fns=goal_fns)
 
 
-def train(
-    env_id: str,
-    algo_cls: type,
-    algo_config: Any,
-    seeds: list[int],
-    loop: LoopConfig,
-    on_episode: Callable[[int], None] | None = None,
-) -> TrainResult:
-    """Train a population (one member per seed) and return its metrics."""
-    start = time.perf_counter()
-    s, e = len(seeds), loop.envs_per_member
-    agent = make_agent(algo_cls, algo_config, env_id, seeds, loop.env_options)
-    vec = gym.make_vec(
-        env_id, num_envs=s * e, vectorization_mode="vector_entry_point", **loop.env_options
-    )
-    actions = HybridActionSpec(vec.single_action_space)
-    horizon = int(vec.unwrapped.max_episode_steps)
-    space = vec.single_observation_space
-    d = space["observation"].shape[0]
-    g = space["desired_goal"].shape[0]
-    p = actions.num_params
-    evaluator = Evaluator(env_id, s, loop.eval_goals, loop.eval_seed, loop.env_options)
-    train_rows: dict[str, list[np.ndarray]] = {c: [] for c in TRAIN_COLUMNS}
-    eval_rows: dict[str, list[np.ndarray]] = {c: [] for c in EVAL_COLUMNS}
-    members = np.arange(s)
-    seed_arr = np.asarray(seeds, dtype=np.int64)
+class Trainer:
+    """A population, its training env copies and its evaluator; one call per episode."""
 
-    for episode in range(loop.episodes):
-        obs, _ = vec.reset(
-            seed=[episode_seed(seed, episode, c) for seed in seeds for c in range(e)]
+    def __init__(
+        self, env_id: str, algo_cls: type, algo_config: Any, seeds: list[int], loop: LoopConfig
+    ) -> None:
+        self.seeds = list(seeds)
+        self.loop = loop
+        self.s, self.e = len(seeds), loop.envs_per_member
+        self.agent = make_agent(algo_cls, algo_config, env_id, self.seeds, loop.env_options)
+        self.vec = gym.make_vec(
+            env_id,
+            num_envs=self.s * self.e,
+            vectorization_mode="vector_entry_point",
+            **loop.env_options,
         )
-        batch = _empty_batch(s, e, horizon, d, g, p)
+        self.actions = HybridActionSpec(self.vec.single_action_space)
+        self.horizon = int(self.vec.unwrapped.max_episode_steps)
+        space = self.vec.single_observation_space
+        self.d = space["observation"].shape[0]
+        self.g = space["desired_goal"].shape[0]
+        self.evaluator = Evaluator(
+            env_id, self.s, loop.eval_goals, loop.eval_seed, loop.env_options
+        )
+
+    def collect(self, episode: int) -> tuple[EpisodeBatch, np.ndarray]:
+        """Every member plays training episode ``episode`` in each of its copies (exploring);
+        returns the padded episodes and success bool [S, E]."""
+        s, e, d, g, p = self.s, self.e, self.d, self.g, self.actions.num_params
+        obs, _ = self.vec.reset(
+            seed=[episode_seed(seed, episode, c) for seed in self.seeds for c in range(e)]
+        )
+        batch = _empty_batch(s, e, self.horizon, d, g, p)
         batch.observation[:, :, 0] = obs["observation"].reshape(s, e, d)
         batch.achieved_goal[:, :, 0] = obs["achieved_goal"].reshape(s, e, g)
         batch.desired_goal[:] = obs["desired_goal"].reshape(s, e, g)
         done = np.zeros(s * e, dtype=bool)
-        length = np.full(s * e, horizon, dtype=np.int64)
+        length = np.full(s * e, self.horizon, dtype=np.int64)
         success = np.zeros(s * e, dtype=bool)
-        for t in range(horizon):
-            k, x = agent.act({key: v.reshape(s, e, *v.shape[1:]) for key, v in obs.items()}, True)
-            obs, reward, terminated, truncated, info = vec.step(
-                actions.to_env(k.reshape(-1), x.reshape(s * e, p))
+        for t in range(self.horizon):
+            k, x = self.agent.act(
+                {key: v.reshape(s, e, *v.shape[1:]) for key, v in obs.items()}, True
+            )
+            obs, reward, terminated, truncated, info = self.vec.step(
+                self.actions.to_env(k.reshape(-1), x.reshape(s * e, p))
             )
             live = (~done).reshape(s, e)
             _record(batch, t, live, k, x, obs, reward, terminated, info, s, e, d, g)
@@ -135,22 +138,55 @@ def train(
             if done.all():
                 break
         batch.length[:] = length.reshape(s, e)
-        agent.store_episode(batch)
-        agent.update(loop.updates_per_episode)
-        wall = time.perf_counter() - start
-        returns = np.where(np.arange(horizon) < batch.length[..., None], batch.reward, 0.0)
+        return batch, success.reshape(s, e)
+
+    def train_episode(self, episode: int) -> dict[str, np.ndarray]:
+        """Collect, store (with HER) and update: one episode of Algorithm 1. Returns the
+        per-member training metrics (return, success, length), each [S]."""
+        batch, success = self.collect(episode)
+        self.agent.store_episode(batch)
+        self.agent.update(self.loop.updates_per_episode)
+        steps = np.arange(self.horizon) < batch.length[..., None]
+        returns = np.where(steps, batch.reward, 0.0).sum(-1)
+        return {
+            "return": returns.mean(1),
+            "success": success.mean(1),
+            "length": batch.length.mean(1),
+        }
+
+    def close(self) -> None:
+        self.vec.close()
+        self.evaluator.close()
+
+
+def train(
+    env_id: str,
+    algo_cls: type,
+    algo_config: Any,
+    seeds: list[int],
+    loop: LoopConfig,
+    on_episode: Callable[[int], None] | None = None,
+) -> TrainResult:
+    """Train a population (one member per seed) and return its metrics."""
+    start = time.perf_counter()
+    trainer = Trainer(env_id, algo_cls, algo_config, seeds, loop)
+    s = trainer.s
+    train_rows: dict[str, list[np.ndarray]] = {c: [] for c in TRAIN_COLUMNS}
+    eval_rows: dict[str, list[np.ndarray]] = {c: [] for c in EVAL_COLUMNS}
+    members = np.arange(s)
+    seed_arr = np.asarray(seeds, dtype=np.int64)
+    for episode in range(loop.episodes):
+        metrics = trainer.train_episode(episode)
         _append(
             train_rows,
             member=members,
             seed=seed_arr,
             episode=np.full(s, episode),
-            **{"return": returns.sum(-1).mean(1)},
-            success=success.reshape(s, e).mean(1),
-            length=batch.length.mean(1),
-            wall_s=np.full(s, wall),
+            wall_s=np.full(s, time.perf_counter() - start),
+            **metrics,
         )
         if (episode + 1) % loop.eval_every == 0 or episode + 1 == loop.episodes:
-            result = evaluator(agent)
+            result = trainer.evaluator(trainer.agent)
             _append(
                 eval_rows,
                 member=members,
@@ -162,10 +198,10 @@ def train(
             )
         if on_episode is not None:
             on_episode(episode)
-    vec.close()
-    evaluator.close()
+    trainer.close()
+    agent = trainer.agent
     return TrainResult(
-        train={c: np.concatenate(v) for c, v in train_rows.items()},
+        train={c: np.concatenate(train_rows[c]) for c in TRAIN_COLUMNS},
         evaluation={c: np.concatenate(v) for c, v in eval_rows.items()},
         agent=agent,
         diverged=np.asarray(getattr(agent, "diverged", np.zeros(s, dtype=bool))).copy(),

@@ -23,8 +23,9 @@ def summarise(path: Path) -> str:
             continue
         median = bench["stats"]["median"]
         rows.append((bench["group"] or "", bench["name"], per_call, median, per_call / median))
-    if not rows:
-        return "no benchmark with extra_info['env_steps_per_call'] in " + str(path)
+    lines_train = _training_rows(data)
+    if not rows and not lines_train:
+        return "no benchmark with extra_info['env_steps_per_call'] or ['seeds'] in " + str(path)
     base = {}
     for group, name, per_call, _, rate in rows:
         if per_call == 1 and "single" in name:
@@ -39,7 +40,38 @@ def summarise(path: Path) -> str:
         ref = base.get(group)
         ratio = f"{rate / ref:.1f}x" if ref else "-"
         lines.append(f"| `{name}` | {per_call} | {median * 1e6:,.0f} µs | {rate:,.0f} | {ratio} |")
-    return "\n".join(lines)
+    return "\n".join(lines + lines_train)
+
+
+REFERENCE_MS = 150.0  # a public HER-PDQN implementation per training episode (DESIGN sec. 9)
+
+
+def _training_rows(data: dict) -> list[str]:
+    rows = []
+    for bench in data["benchmarks"]:
+        seeds = bench.get("extra_info", {}).get("seeds")
+        if seeds:
+            rows.append((bench["group"] or "", bench["name"], seeds, bench["stats"]["median"]))
+    if not rows:
+        return []
+    single = {group: median for group, _, seeds, median in rows if seeds == 1}
+    lines = [
+        "",
+        "Training episode cost (medians; per seed = median / population)",
+        "",
+        "| benchmark | population | median per episode | per seed | per-seed vs population 1 "
+        f"| {REFERENCE_MS:.0f} ms reference / per seed |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for group, name, seeds, median in rows:
+        per_seed = median / seeds
+        ref = single.get(group)
+        ratio = f"{per_seed / ref:.2f}x" if ref else "-"
+        lines.append(
+            f"| `{name}` | {seeds} | {median * 1e3:,.0f} ms | {per_seed * 1e3:,.1f} ms | {ratio} "
+            f"| {REFERENCE_MS / (per_seed * 1e3):.2f} |"
+        )
+    return lines
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@ BENCH_DIR := .benchmarks
 
 install: $(STAMP)
 
-$(STAMP): requirements.lock pyproject.toml
+# A new top-level package needs a new editable install, hence the __init__ files.
+$(STAMP): requirements.lock pyproject.toml $(wildcard */__init__.py)
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (Python 3.11 is required)"; exit 1; }
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.lock

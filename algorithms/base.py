@@ -78,8 +78,8 @@ class OffPolicyConfig:
     """... over this many episodes."""
     noise_std: float = 0.1
     """Std of the Gaussian noise on the actor's parameters when exploring (agent scale)."""
-    grad_clip: float = 10.0
-    """Per-member gradient-norm clip of each network."""
+    grad_clip: float = 1.0
+    """Per-member gradient-norm clip of each network (tames the paper's critic rate 1e-2)."""
     her: HERConfig = field(default_factory=HERConfig)
     """Hindsight relabelling: strategy and m (paper: future, m = 4)."""
 

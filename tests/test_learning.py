@@ -2,7 +2,7 @@
 
 Small budget (2 seeds, 40 episodes of the paper's schedule: M = 40 updates of batch 128, HER
 future:4), evaluated greedily on 50 fixed goals. The run is deterministic (seeded); measured
-when written: HER-PDQN 0.65 mean success (0.82, 0.48), random 0.03 (0.00, 0.06).
+when written: HER-PDQN 0.77 mean success (0.84, 0.70), random 0.03 (0.00, 0.06).
 """
 
 from __future__ import annotations

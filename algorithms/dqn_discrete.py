@@ -23,7 +23,6 @@ no parameter noise); ``lr_critic`` is the Q-network's learning rate.
 
 from __future__ import annotations
 
-import copy
 import itertools
 from dataclasses import dataclass
 from typing import ClassVar
@@ -31,7 +30,7 @@ from typing import ClassVar
 import numpy as np
 import torch
 
-from algorithms.base import OffPolicyConfig, clip_grad_per_member, soft_update
+from algorithms.base import OffPolicyConfig
 from algorithms.networks import PopulationMLP, member_generators
 from algorithms.off_policy import OffPolicyAgent
 
@@ -84,22 +83,14 @@ class DQNDiscrete(OffPolicyAgent):
         self._place = torch.as_tensor(place, device=self.device)
         self._mask = torch.as_tensor(spec.action_mask(), device=self.device)  # bool [K, P]
 
-        self.critic = PopulationMLP(
-            [self.inputs.obs_dim, self.inputs.goal_dim],
-            cfg.hidden,
-            self.num_indices,
-            member_generators(self.seeds, CRITIC_STREAM),
-        ).to(self.device)
-        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self._critic_params = list(self.critic.parameters())
-        self._targets = list(self.critic_target.parameters())
-        self.critic_opt = torch.optim.Adam(self._critic_params, lr=cfg.lr_critic, foreach=True)
-
-    def networks(self) -> dict[str, torch.nn.Module]:
-        return {"critic": self.critic, "critic_target": self.critic_target}
-
-    def optimisers(self) -> dict[str, torch.optim.Optimizer]:
-        return {"critic": self.critic_opt}
+        self.init_networks(
+            critic=PopulationMLP(
+                [self.inputs.obs_dim, self.inputs.goal_dim],
+                cfg.hidden,
+                self.num_indices,
+                member_generators(self.seeds, CRITIC_STREAM),
+            ).to(self.device)
+        )
 
     def decode(self, index: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """int64 [...] discrete indices -> ``k`` int64 [...], ``x`` float32 [..., P]."""
@@ -119,11 +110,8 @@ class DQNDiscrete(OffPolicyAgent):
         return self.decode(self.critic(obs, goal).argmax(-1))
 
     def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
-        o = self._tensor(np.asarray(obs["observation"], dtype=np.float32))
-        g = self._tensor(self.inputs.goal(np.asarray(obs["desired_goal"], dtype=np.float32)))
-        s, e = o.shape[:2]
-        if s != self.num_members:
-            raise ValueError(f"obs has {s} members, the population has {self.num_members}")
+        o, g = self.obs_tensors(obs)
+        e = o.shape[1]
         with torch.no_grad():
             index = self.critic(o, g).argmax(-1).cpu().numpy().astype(np.int64)
         if explore:
@@ -144,9 +132,6 @@ class DQNDiscrete(OffPolicyAgent):
         index = self.encode(b["k"], b["x"])
         q = self.critic(b["obs"], b["goal"]).gather(-1, index.unsqueeze(-1)).squeeze(-1)
         critic_loss = (q - target).pow(2).mean(1)  # [S]
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.sum().backward()  # members' losses are independent: sum = per-member grads
-        clip_grad_per_member(self._critic_params, cfg.grad_clip)
-        self.critic_opt.step()
-        soft_update(self._targets, self._critic_params, cfg.tau)
+        self.gradient_step(critic_loss, self._critic_params, self.critic_opt)
+        self.update_targets()
         return {"critic_loss": critic_loss.detach()}

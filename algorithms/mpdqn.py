@@ -19,7 +19,7 @@ from typing import ClassVar
 
 import torch
 
-from algorithms.base import OffPolicyConfig, clip_grad_per_member, soft_update
+from algorithms.base import OffPolicyConfig
 from algorithms.networks import PopulationMLP
 from algorithms.pdqn import PDQN
 
@@ -61,18 +61,10 @@ class MPDQN(PDQN):
         q_all = self.multi_pass_q(self.critic, b["obs"], b["goal"], b["x"])
         q = q_all.gather(-1, b["k"].unsqueeze(-1)).squeeze(-1)
         critic_loss = (q - target).pow(2).mean(1)  # [S]
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.sum().backward()  # members' losses are independent: sum = per-member grads
-        clip_grad_per_member(self._critic_params, cfg.grad_clip)
-        self.critic_opt.step()
-
+        self.gradient_step(critic_loss, self._critic_params, self.critic_opt)
         x_pi = torch.tanh(self.actor(b["obs"], b["goal"]))
         q_pi = self.multi_pass_q(self.critic, b["obs"], b["goal"], x_pi)
         actor_loss = -q_pi.sum(-1).mean(1)  # [S]
-        grads = torch.autograd.grad(actor_loss.sum(), self._actor_params)
-        for param, grad in zip(self._actor_params, grads, strict=True):
-            param.grad = grad
-        clip_grad_per_member(self._actor_params, cfg.grad_clip)
-        self.actor_opt.step()
-        soft_update(self._targets, self._online, cfg.tau)
+        self.gradient_step(actor_loss, self._actor_params, self.actor_opt)
+        self.update_targets()
         return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach()}

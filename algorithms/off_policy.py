@@ -5,6 +5,7 @@ tracking. An algorithm subclasses :class:`OffPolicyAgent` and writes only ``buil
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -17,7 +18,9 @@ from algorithms.base import (
     GoalInputSpec,
     HybridActionSpec,
     OffPolicyConfig,
+    clip_grad_per_member,
     member_rngs,
+    soft_update,
 )
 from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
 
@@ -73,7 +76,8 @@ class OffPolicyAgent:
 
     # ---------------------------------------------------------------- written by subclasses
     def build(self) -> None:
-        """Create networks, targets and optimisers (member ``s`` from its own generators)."""
+        """Create the networks (member ``s`` from its own generators) and hand them to
+        ``init_networks``."""
         raise NotImplementedError
 
     def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -84,23 +88,67 @@ class OffPolicyAgent:
         """One gradient step for all members; per-member losses, float [S]."""
         raise NotImplementedError
 
+    # ---------------------------------------------------------------- shared
+    def init_networks(self, critic: torch.nn.Module, actor: torch.nn.Module | None = None) -> None:
+        """Adopt the online networks: frozen target copies, parameter lists and one Adam per
+        network. Adam is ``foreach``, not ``fused``: CPU fused Adam rounds a tensor's
+        vectorised body and its scalar tail differently, so a member's update would depend
+        on the population size (a last-layer bias has S*K elements)."""
+        cfg = self.cfg
+        self._modules = {"critic": critic}
+        self._optimisers = {}
+        if actor is not None:
+            self._modules["actor"] = actor
+        self._targets, self._online = [], []
+        for name, module in list(self._modules.items()):
+            target = copy.deepcopy(module).requires_grad_(False)
+            self._modules[f"{name}_target"] = target
+            params = list(module.parameters())
+            lr = cfg.lr_critic if name == "critic" else cfg.lr_actor
+            self._optimisers[name] = torch.optim.Adam(params, lr=lr, foreach=True)
+            self._online += params
+            self._targets += list(target.parameters())
+            setattr(self, name, module)
+            setattr(self, f"{name}_target", target)
+            setattr(self, f"_{name}_params", params)
+            setattr(self, f"{name}_opt", self._optimisers[name])
+
     def networks(self) -> dict[str, torch.nn.Module]:
         """The modules saved by ``state_dict`` (online and target networks)."""
-        raise NotImplementedError
+        return dict(self._modules)
 
     def optimisers(self) -> dict[str, torch.optim.Optimizer]:
-        raise NotImplementedError
+        return dict(self._optimisers)
 
-    # ---------------------------------------------------------------- shared
+    def gradient_step(
+        self, loss: torch.Tensor, params: list[torch.Tensor], optimiser: torch.optim.Optimizer
+    ) -> None:
+        """One step on ``params`` for every member: gradients of the summed member losses
+        (float [S]; members are independent, so the sum gives each its own gradient) w.r.t.
+        these parameters only, no gradients computed and thrown away; clipped per member."""
+        grads = torch.autograd.grad(loss.sum(), params)
+        for param, grad in zip(params, grads, strict=True):
+            param.grad = grad
+        clip_grad_per_member(params, self.cfg.grad_clip)
+        optimiser.step()
+
+    def update_targets(self) -> None:
+        soft_update(self._targets, self._online, self.cfg.tau)
+
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(array, device=self.device)
 
-    def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
+    def obs_tensors(self, obs: dict[str, np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
+        """Network inputs float32 [S, E, D] and [S, E, G] from goal-env observations."""
         o = self._tensor(np.asarray(obs["observation"], dtype=np.float32))
         g = self._tensor(self.inputs.goal(np.asarray(obs["desired_goal"], dtype=np.float32)))
-        s, e = o.shape[:2]
-        if s != self.num_members:
-            raise ValueError(f"obs has {s} members, the population has {self.num_members}")
+        if o.shape[0] != self.num_members:
+            raise ValueError(f"obs has {o.shape[0]} members, the population has {self.num_members}")
+        return o, g
+
+    def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
+        o, g = self.obs_tensors(obs)
+        e = o.shape[1]
         with torch.no_grad():
             k_t, x_t = self.greedy(o, g)
         k = k_t.cpu().numpy().astype(np.int64)

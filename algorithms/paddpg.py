@@ -19,12 +19,11 @@ Gaussian noise; the scores themselves get no noise.
 
 from __future__ import annotations
 
-import copy
 from typing import ClassVar
 
 import torch
 
-from algorithms.base import OffPolicyConfig, clip_grad_per_member, soft_update
+from algorithms.base import OffPolicyConfig
 from algorithms.networks import PopulationMLP, member_generators
 from algorithms.off_policy import OffPolicyAgent
 
@@ -50,31 +49,14 @@ class PADDPG(OffPolicyAgent):
             self.actions.num_params,
             self.actions.num_actions,
         )
-        self.critic = PopulationMLP(
-            [d, g, k, p], cfg.hidden, CRITIC_OUT, member_generators(self.seeds, CRITIC_STREAM)
-        ).to(self.device)
-        self.actor = PopulationMLP(
-            [d, g], cfg.hidden, k + p, member_generators(self.seeds, ACTOR_STREAM)
-        ).to(self.device)
-        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
-        self._critic_params = list(self.critic.parameters())
-        self._actor_params = list(self.actor.parameters())
-        self._online = self._critic_params + self._actor_params
-        self._targets = list(self.critic_target.parameters()) + list(self.actor_target.parameters())
-        self.critic_opt = torch.optim.Adam(self._critic_params, lr=cfg.lr_critic, foreach=True)
-        self.actor_opt = torch.optim.Adam(self._actor_params, lr=cfg.lr_actor, foreach=True)
-
-    def networks(self) -> dict[str, torch.nn.Module]:
-        return {
-            "critic": self.critic,
-            "actor": self.actor,
-            "critic_target": self.critic_target,
-            "actor_target": self.actor_target,
-        }
-
-    def optimisers(self) -> dict[str, torch.optim.Optimizer]:
-        return {"critic": self.critic_opt, "actor": self.actor_opt}
+        self.init_networks(
+            critic=PopulationMLP(
+                [d, g, k, p], cfg.hidden, CRITIC_OUT, member_generators(self.seeds, CRITIC_STREAM)
+            ).to(self.device),
+            actor=PopulationMLP(
+                [d, g], cfg.hidden, k + p, member_generators(self.seeds, ACTOR_STREAM)
+            ).to(self.device),
+        )
 
     def policy(
         self, actor: PopulationMLP, obs: torch.Tensor, goal: torch.Tensor
@@ -98,17 +80,9 @@ class PADDPG(OffPolicyAgent):
             scores = 2.0 * one_hot.to(torch.float32) - 1.0
         q = self.critic(b["obs"], b["goal"], scores, b["x"])[..., 0]
         critic_loss = (q - target).pow(2).mean(1)  # [S]
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.sum().backward()  # members' losses are independent: sum = per-member grads
-        clip_grad_per_member(self._critic_params, cfg.grad_clip)
-        self.critic_opt.step()
-
+        self.gradient_step(critic_loss, self._critic_params, self.critic_opt)
         scores_pi, x_pi = self.policy(self.actor, b["obs"], b["goal"])
         actor_loss = -self.critic(b["obs"], b["goal"], scores_pi, x_pi)[..., 0].mean(1)
-        grads = torch.autograd.grad(actor_loss.sum(), self._actor_params)
-        for param, grad in zip(self._actor_params, grads, strict=True):
-            param.grad = grad
-        clip_grad_per_member(self._actor_params, cfg.grad_clip)
-        self.actor_opt.step()
-        soft_update(self._targets, self._online, cfg.tau)
+        self.gradient_step(actor_loss, self._actor_params, self.actor_opt)
+        self.update_targets()
         return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach()}

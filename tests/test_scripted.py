@@ -109,6 +109,9 @@ def test_first_episodes_rejects_unknown_policy() -> None:
 
 
 def test_first_episodes_counts_add_up() -> None:
-    r = first_episodes("PAMDP/UAVNavObstacles-v0", "random", 64, seed=3)
-    assert 0.0 <= r.success_rate + r.crash_rate <= 1.0
+    """Random flight among the obstacles crashes often (0.32 of 1000 episodes in
+    docs/envs.md); successes and crashes are disjoint outcomes of one episode each."""
+    r = first_episodes("PAMDP/UAVNavObstacles-v0", "random", 200, seed=3)
+    assert r.crash_rate > 0.1 and r.success_rate + r.crash_rate <= 1.0
+    assert r.episodes == 200
     assert np.isnan(r.mean_steps_to_goal) or 1 <= r.mean_steps_to_goal <= 100

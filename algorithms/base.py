@@ -198,7 +198,12 @@ def clip_grad_per_member(params: Sequence[torch.Tensor], max_norm: float) -> tor
     """Scale each member's gradient (the slice ``[s]`` of every parameter) to norm at most
     ``max_norm``; return the norms before clipping, float [S]. Members never share a clip."""
     grads = [p.grad for p in params if p.grad is not None]
-    sq = torch.stack([g.pow(2).flatten(1).sum(1) for g in grads]).sum(0)
+    # Accumulate parameter by parameter: ``torch.stack(...).sum(0)`` reduces a [n, 1] column
+    # (one member) in a different order than a column of [n, S], which breaks bitwise member
+    # independence.
+    sq = grads[0].pow(2).flatten(1).sum(1)
+    for g in grads[1:]:
+        sq = sq + g.pow(2).flatten(1).sum(1)
     norm = sq.sqrt()
     scale = (max_norm / (norm + 1e-6)).clamp(max=1.0)
     for g in grads:

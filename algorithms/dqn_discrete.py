@@ -109,17 +109,19 @@ class DQNDiscrete(OffPolicyAgent):
     def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.decode(self.critic(obs, goal).argmax(-1))
 
+    def draw_exploration(self, rng: np.random.Generator, steps: int, e: int) -> dict:
+        return {
+            "coin": rng.random((steps, e)),
+            "index": rng.integers(0, self.num_indices, (steps, e)),
+        }
+
     def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
         o, g = self.obs_tensors(obs)
-        e = o.shape[1]
         with torch.no_grad():
             index = self.critic(o, g).argmax(-1).cpu().numpy().astype(np.int64)
         if explore:
-            eps = self.cfg.epsilon(self.episodes)
-            for m, rng in enumerate(self._explore_rngs):
-                uniform = rng.random(e) < eps
-                rand_i = rng.integers(0, self.num_indices, size=e)
-                index[m] = np.where(uniform, rand_i, index[m])
+            draws = self._step_draws(o.shape[1])
+            index = np.where(draws["coin"] < self.cfg.epsilon(self.episodes), draws["index"], index)
         with torch.no_grad():
             k_t, x_t = self.decode(self._tensor(index))
         return k_t.cpu().numpy().astype(np.int64), x_t.cpu().numpy().astype(np.float32)

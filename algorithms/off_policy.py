@@ -26,6 +26,8 @@ from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
 
 EXPLORE_STREAM = 101
 REPLAY_STREAM = 102
+DRAW_BLOCK = 128
+"""Steps of exploration randomness drawn at once per member (>= the 100-step episodes)."""
 
 
 class OffPolicyAgent:
@@ -72,6 +74,8 @@ class OffPolicyAgent:
         )
         self.episodes = 0
         self.diverged = np.zeros(self.num_members, dtype=bool)
+        self._draw_key: tuple[int, int] | None = None
+        self._draw_pos = 0
         self.build()
 
     # ---------------------------------------------------------------- written by subclasses
@@ -146,23 +150,49 @@ class OffPolicyAgent:
             raise ValueError(f"obs has {o.shape[0]} members, the population has {self.num_members}")
         return o, g
 
+    def draw_exploration(self, rng: np.random.Generator, steps: int, e: int) -> dict:
+        """One member's exploration randomness for ``steps`` steps of ``e`` copies: the
+        epsilon-greedy coin, a random action and its parameters, Gaussian parameter noise.
+        Subclasses with another exploration scheme override this and ``explore``."""
+        p, n_act = self.actions.num_params, self.actions.num_actions
+        return {
+            "coin": rng.random((steps, e)),
+            "k": rng.integers(0, n_act, size=(steps, e)),
+            "x": rng.uniform(-1.0, 1.0, size=(steps, e, p)),
+            "noise": rng.normal(0.0, self.cfg.noise_std, size=(steps, e, p)),
+        }
+
+    def _step_draws(self, e: int) -> dict[str, np.ndarray]:
+        """This step's exploration draws for all members, [S, E, ...]. Each member's draws for
+        a whole episode come from its own generator in one call at the episode's first step
+        (one RNG call per member and episode, not per step); the block is refilled if an
+        episode outlasts it."""
+        key = (self.episodes, e)
+        if self._draw_key != key or self._draw_pos >= DRAW_BLOCK:
+            per_member = [self.draw_exploration(r, DRAW_BLOCK, e) for r in self._explore_rngs]
+            self._draws = {name: np.stack([d[name] for d in per_member]) for name in per_member[0]}
+            self._draw_key, self._draw_pos = key, 0
+        t = self._draw_pos
+        self._draw_pos += 1
+        return {name: value[:, t] for name, value in self._draws.items()}
+
+    def explore(
+        self, k: np.ndarray, x: np.ndarray, draws: dict[str, np.ndarray], eps: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Epsilon-greedy over actions, Gaussian noise on the greedy parameters (paper
+        Algorithm 1), for all members at once."""
+        uniform = draws["coin"] < eps
+        x = np.where(uniform[..., None], draws["x"], np.clip(x + draws["noise"], -1.0, 1.0))
+        return np.where(uniform, draws["k"], k), x.astype(np.float32)
+
     def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
         o, g = self.obs_tensors(obs)
-        e = o.shape[1]
         with torch.no_grad():
             k_t, x_t = self.greedy(o, g)
         k = k_t.cpu().numpy().astype(np.int64)
         x = x_t.cpu().numpy().astype(np.float32)
         if explore:
-            eps = self.cfg.epsilon(self.episodes)
-            p, n_act = self.actions.num_params, self.actions.num_actions
-            for m, rng in enumerate(self._explore_rngs):
-                noise = rng.normal(0.0, self.cfg.noise_std, size=(e, p))
-                uniform = rng.random(e) < eps
-                rand_k = rng.integers(0, n_act, size=e)
-                rand_x = rng.uniform(-1.0, 1.0, size=(e, p))
-                x[m] = np.where(uniform[:, None], rand_x, np.clip(x[m] + noise, -1.0, 1.0))
-                k[m] = np.where(uniform, rand_k, k[m])
+            k, x = self.explore(k, x, self._step_draws(o.shape[1]), self.cfg.epsilon(self.episodes))
         # A diverged member (non-finite weights) keeps acting, harmlessly, so the population
         # can go on; it is reported and never averaged in.
         self.diverged |= ~np.isfinite(x).all(axis=(1, 2))
@@ -230,5 +260,6 @@ class OffPolicyAgent:
             opt.load_state_dict(state["optimisers"][key])
         for rng, st in zip(self._explore_rngs, state["explore_rngs"], strict=True):
             rng.bit_generator.state = st
+        self._draw_key = None
         for rng, st in zip(self._replay_rngs, state["replay_rngs"], strict=True):
             rng.bit_generator.state = st

@@ -6,7 +6,15 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_DIR := .benchmarks
 
-.PHONY: install test lint format bench clean
+.PHONY: install test lint format bench clean reproduce reproduce-paper quick status report
+
+# Experiments of `make reproduce` (benchmark/experiments/*.toml); RESULTS is the store and
+# WORKERS the parallel jobs (default: one per core).
+EXPERIMENTS  := fig3 fig4 obstacles baselines
+PAPER        := fig3 fig4
+RESULTS      ?= results
+WORKERS      ?=
+RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS))
 
 install: $(STAMP)
 
@@ -39,6 +47,28 @@ bench: $(STAMP)
 		--benchmark-autosave --benchmark-storage=$(BENCH_DIR) \
 		--benchmark-json=$(BENCH_DIR)/latest.json
 	$(PY) tests/benchmarks/summarise.py $(BENCH_DIR)/latest.json
+
+## reproduce: every experiment (resumable: rerun after an interruption)
+reproduce: $(STAMP)
+	$(PY) -m benchmark run $(EXPERIMENTS) $(RUN_FLAGS)
+	$(PY) -m benchmark report --results $(RESULTS)
+
+## reproduce-paper: what the paper's Figs. 3-5 need (fig3, fig4)
+reproduce-paper: $(STAMP)
+	$(PY) -m benchmark run $(PAPER) $(RUN_FLAGS)
+	$(PY) -m benchmark report --results $(RESULTS)
+
+## quick: every experiment shrunk (2 seeds x 10 episodes), into results/quick
+quick: $(STAMP)
+	$(PY) -m benchmark run quick --results $(RESULTS)/quick $(if $(WORKERS),--workers $(WORKERS))
+	$(PY) -m benchmark report --results $(RESULTS)/quick
+
+## status: done / running / missing jobs of every experiment
+status: $(STAMP)
+	$(PY) -m benchmark status $(EXPERIMENTS) --results $(RESULTS)
+
+report: $(STAMP)
+	$(PY) -m benchmark report --results $(RESULTS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

@@ -1,9 +1,15 @@
-"""Command line: ``python -m benchmark train ...`` trains one configuration and prints its result.
+"""PAMDP-Bench command line (DESIGN section 5).
 
-Example (the paper's HER-PDQN schedule, 10 seeds in one population)::
+    python -m benchmark run fig3                 # an experiment into results/ (resumable)
+    python -m benchmark run quick --workers 2    # every experiment, shrunk
+    python -m benchmark status [fig3 ...]        # done / running / missing jobs
+    python -m benchmark list                     # experiments, envs, algorithms
+    python -m benchmark report                   # final success per experiment, env, run
+    python -m benchmark train --algo pdqn --her future:4 --seeds 0-9 --episodes 200
 
-    python -m benchmark train --env PAMDP/UAVNav-v0 --algo pdqn --her future:4 \\
-        --seeds 0-9 --episodes 200
+``train`` trains one configuration in memory and prints a per-seed table (nothing written).
+Errors (unknown names, malformed experiment files, a results folder of another config) print
+one line naming the problem and exit with status 2.
 """
 
 from __future__ import annotations
@@ -123,9 +129,123 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from benchmark import experiments
+    from benchmark.executors import make_executor
+    from benchmark.runner import run_jobs
+    from benchmark.store import ResultsStore
+
+    loaded = [experiments.load(name) for name in args.experiment]  # all validated first
+    loaded = [e.shrunk(args.seeds, args.episodes) for e in loaded]
+    store = ResultsStore(args.results)
+    for exp in loaded:
+        for job in exp.jobs():
+            store.check_config(job)
+    jobs = [job for exp in loaded for job in exp.jobs()]
+    name = "+".join(exp.name for exp in loaded)
+    executor = make_executor(args.executor, args.workers, args.address)
+    print(
+        f"{name}: {len(jobs)} jobs, {sum(j.seed_episodes for j in jobs)} seed-episodes, "
+        f"executor {executor.name} x{executor.workers}, results in {store.root}"
+    )
+    report = run_jobs(jobs, name, store, executor, show_progress=not args.no_progress)
+    print(f"{name}: {report.summary()}")
+    for job, message in report.failed:
+        print(f"  failed: {job.describe()}: {message}", file=sys.stderr)
+    failed = len(report.failed)
+    return 1 if failed else 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from benchmark import experiments
+
+    print("experiments (benchmark/experiments/):")
+    for name in experiments.available():
+        exp = experiments.load(name)
+        jobs = exp.jobs()
+        print(
+            f"  {name:<12} {len(jobs):>3} jobs {sum(j.seed_episodes for j in jobs):>7} "
+            f"seed-episodes  {exp.description}"
+        )
+    print("envs:")
+    for env_id in envs.ENV_IDS:
+        print(f"  {env_id}")
+    print("  envs.multi_uav_nav_v0.parallel_env() (PettingZoo)")
+    print("algorithms (or package.module:Class):")
+    for name, cls in REGISTRY.items():
+        doc = (cls.__doc__ or "").strip().splitlines()[0]
+        print(f"  {name:<13} {doc}")
+    return 0
+
+
+def cmd_status(args: argparse.Namespace) -> int:
+    from benchmark import experiments
+    from benchmark.store import ResultsStore
+
+    store = ResultsStore(args.results)
+    names = args.experiment or experiments.available()
+    loaded = [experiments.load(n).shrunk(args.seeds, args.episodes) for n in names]
+    for exp in loaded:
+        states = [(job, store.status(job)) for job in exp.jobs()]
+        counts = {k: sum(1 for _, s in states if s == k) for k in ("done", "running")}
+        other = len(states) - counts["done"] - counts["running"]
+        print(
+            f"{exp.name:<12} done {counts['done']:>3}  running {counts['running']:>3}  "
+            f"missing {other:>3}  of {len(states)}"
+        )
+        if args.verbose:
+            for job, state in states:
+                print(f"    {state:<11} {job.describe()}  {job.relpath()}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from benchmark.summary import final_success_table
+
+    table = final_success_table(args.results)
+    if table.empty:
+        print(f"no finished jobs under {args.results}/runs")
+        return 0
+    print(table.to_string(index=False))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmark", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmark",
+        description="PAMDP-Bench: experiments, training and results.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=__doc__,
+    )
     sub = parser.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run experiments into the results store (resumable)")
+    r.add_argument("experiment", nargs="+", help="experiment names or paths to .toml files")
+    r.add_argument("--seeds", type=_positive_int, help="shrink: seeds 0..N-1 for every run")
+    r.add_argument("--episodes", type=_positive_int, help="shrink: N episodes for every run")
+    r.add_argument("--executor", default="local", choices=["local", "ray"])
+    r.add_argument("--workers", type=_positive_int, help="parallel jobs (default: cores)")
+    r.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")
+    r.add_argument("--results", default="results", help="results root (default results/)")
+    r.add_argument("--no-progress", action="store_true", help="no progress bars")
+    sub.add_parser("list", help="list experiments, envs and algorithms")
+    st = sub.add_parser("status", help="done / running / missing jobs per experiment")
+    st.add_argument("experiment", nargs="*")
+    st.add_argument("--seeds", type=_positive_int)
+    st.add_argument("--episodes", type=_positive_int)
+    st.add_argument("--results", default="results")
+    st.add_argument("-v", "--verbose", action="store_true", help="one line per job")
+    rp = sub.add_parser("report", help="final evaluation success of every finished run")
+    rp.add_argument("--results", default="results")
     t = sub.add_parser("train", help="train one configuration and print its result")
     t.add_argument("--env", default="PAMDP/UAVNav-v0", help=f"one of {sorted(envs.ENV_IDS)}")
     t.add_argument(
@@ -146,9 +266,21 @@ def main(argv: list[str] | None = None) -> int:
         help="override an algorithm hyperparameter (repeatable)",
     )
     args = parser.parse_args(argv)
+    from benchmark.store import StoreError
+
+    commands = {
+        "train": cmd_train,
+        "run": cmd_run,
+        "list": cmd_list,
+        "status": cmd_status,
+        "report": cmd_report,
+    }
     try:
-        return cmd_train(args)
-    except (ValueError, TypeError) as exc:
+        return commands[args.command](args)
+    except KeyboardInterrupt:
+        print("interrupted; finished jobs are kept, rerun to resume", file=sys.stderr)
+        return 130
+    except (ValueError, TypeError, StoreError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

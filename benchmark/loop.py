@@ -25,7 +25,15 @@ from algorithms.replay import EpisodeBatch
 from benchmark.evaluate import EVAL_SEED, Evaluator
 
 TRAIN_COLUMNS = ("member", "seed", "episode", "return", "success", "length", "wall_s")
-EVAL_COLUMNS = ("member", "seed", "episode", "success_rate", "mean_return", "mean_steps")
+EVAL_COLUMNS = (
+    "member",
+    "seed",
+    "episode",
+    "success_rate",
+    "mean_return",
+    "mean_steps",
+    "diverged",
+)
 
 
 @dataclass(frozen=True)
@@ -39,7 +47,7 @@ class LoopConfig:
     envs_per_member: int = 1
     """Env copies each member plays per episode (paper: 1)."""
     eval_every: int = 10
-    """Evaluate after every this many episodes (and after the last)."""
+    """Evaluate before training, after every this many episodes and after the last."""
     eval_goals: int = 100
     """Goals in the fixed evaluation set."""
     eval_seed: int = EVAL_SEED
@@ -175,6 +183,21 @@ def train(
     eval_rows: dict[str, list[np.ndarray]] = {c: [] for c in EVAL_COLUMNS}
     members = np.arange(s)
     seed_arr = np.asarray(seeds, dtype=np.int64)
+
+    def evaluate(trained: int) -> None:
+        result = trainer.evaluator(trainer.agent)
+        _append(
+            eval_rows,
+            member=members,
+            seed=seed_arr,
+            episode=np.full(s, trained),
+            success_rate=result.success_rate,
+            mean_return=result.mean_return,
+            mean_steps=result.mean_steps,
+            diverged=np.asarray(getattr(trainer.agent, "diverged", np.zeros(s, dtype=bool))),
+        )
+
+    evaluate(0)  # the untrained policy: learning curves start at episode 0
     for episode in range(loop.episodes):
         metrics = trainer.train_episode(episode)
         _append(
@@ -186,16 +209,7 @@ def train(
             **metrics,
         )
         if (episode + 1) % loop.eval_every == 0 or episode + 1 == loop.episodes:
-            result = trainer.evaluator(trainer.agent)
-            _append(
-                eval_rows,
-                member=members,
-                seed=seed_arr,
-                episode=np.full(s, episode + 1),
-                success_rate=result.success_rate,
-                mean_return=result.mean_return,
-                mean_steps=result.mean_steps,
-            )
+            evaluate(episode + 1)
         if on_episode is not None:
             on_episode(episode)
     trainer.close()

@@ -1,0 +1,395 @@
+"""Declarative experiments (DESIGN section 5): TOML files in ``benchmark/experiments/``.
+
+An experiment is envs x runs x seeds; each run names an algorithm, its HER setting and any
+hyperparameter overrides. Loading validates everything before anything is trained or
+written: an unknown key, a wrong type, an unknown env or algorithm raises
+:class:`ExperimentError` naming the file, the key and what is allowed. Expanded, an
+experiment is a list of :class:`benchmark.jobs.Job` (one per env, run and seed group).
+
+Schema (every key but ``runs`` optional; a run may override the top-level keys)::
+
+    description = "what the experiment shows"
+    envs = ["PAMDP/UAVNav-v0"]          # default: the paper's env
+    seeds = 10                          # N -> seeds 0..N-1, or an explicit list
+    episodes = 200                      # training episodes per seed
+    seeds_per_job = 10                  # seeds trained together in one population
+    include = ["fig3", "fig4"]          # import other experiments' runs (labels prefixed)
+
+    [loop]                              # the training schedule (benchmark.loop.LoopConfig)
+    updates_per_episode = 40
+    eval_every = 10
+    eval_goals = 100
+    envs_per_member = 1
+
+    [env_options]                       # keyword options of the env (UAVNavConfig)
+
+    [[runs]]
+    label = "HER-PDQN"                  # unique within the experiment; used in paths, plots
+    algo = "pdqn"                       # registry name or "package.module:Class"
+    her = "future:4"                    # or "none"; omitted = the algorithm's default
+    [runs.params]                       # fields of the algorithm's Config
+    lr_critic = 0.01
+
+With ``include``, the included files' runs are imported with their labels prefixed
+``"<experiment>/"``; ``seeds``, ``episodes``, ``seeds_per_job`` and ``[loop]`` of the including
+file then override those of every imported run (this is how ``quick.toml`` shrinks the suite).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import tomllib
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import envs
+from algorithms import resolve
+from algorithms.replay import HERConfig
+from benchmark.loop import LoopConfig
+
+EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
+DEFAULT_ENV = "PAMDP/UAVNav-v0"
+
+TOP_KEYS = (
+    "description",
+    "envs",
+    "seeds",
+    "episodes",
+    "seeds_per_job",
+    "include",
+    "loop",
+    "env_options",
+    "runs",
+)
+RUN_KEYS = (
+    "label",
+    "algo",
+    "her",
+    "params",
+    "envs",
+    "seeds",
+    "episodes",
+    "seeds_per_job",
+    "loop",
+    "env_options",
+)
+LOOP_KEYS = ("updates_per_episode", "eval_every", "eval_goals", "envs_per_member")
+OVERRIDABLE = ("seeds", "episodes", "seeds_per_job", "loop")
+LABEL_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _.=+:/()-]*$")
+
+
+class ExperimentError(ValueError):
+    """A malformed experiment file or an unknown name; the message says where and why."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One algorithm configuration of an experiment, fully resolved."""
+
+    label: str
+    algo: str
+    algo_config: Any
+    """An instance of the algorithm's ``Config`` dataclass."""
+    envs: tuple[str, ...]
+    seeds: tuple[int, ...]
+    episodes: int
+    seeds_per_job: int
+    loop: dict[str, int]
+    env_options: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    name: str
+    path: Path
+    description: str
+    runs: tuple[RunSpec, ...]
+    includes: tuple[str, ...] = field(default=())
+
+    def jobs(self) -> list[Any]:
+        """One job per (run, env, seed group), in file order."""
+        from benchmark.jobs import Job
+
+        out = []
+        for run in self.runs:
+            groups = [
+                run.seeds[i : i + run.seeds_per_job]
+                for i in range(0, len(run.seeds), run.seeds_per_job)
+            ]
+            for env_id in run.envs:
+                for group in groups:
+                    out.append(
+                        Job.create(
+                            experiment=self.name,
+                            env=env_id,
+                            label=run.label,
+                            algo=run.algo,
+                            algo_config=run.algo_config,
+                            loop=LoopConfig(
+                                episodes=run.episodes, env_options=run.env_options, **run.loop
+                            ),
+                            seeds=group,
+                        )
+                    )
+        return out
+
+    def shrunk(self, seeds: int | None = None, episodes: int | None = None) -> Experiment:
+        """The same experiment with ``seeds`` seeds (0..seeds-1) and/or ``episodes``
+        episodes per run (the CLI's ``--seeds`` / ``--episodes``)."""
+        runs = []
+        for run in self.runs:
+            changes: dict[str, Any] = {}
+            if seeds is not None:
+                changes["seeds"] = tuple(range(seeds))
+                changes["seeds_per_job"] = min(run.seeds_per_job, seeds)
+            if episodes is not None:
+                changes["episodes"] = episodes
+            runs.append(dataclasses.replace(run, **changes))
+        return dataclasses.replace(self, runs=tuple(runs))
+
+
+def available() -> list[str]:
+    """Names of the experiments shipped in ``benchmark/experiments/``."""
+    return sorted(p.stem for p in EXPERIMENTS_DIR.glob("*.toml"))
+
+
+def experiment_path(name_or_path: str) -> Path:
+    """``fig3`` -> the shipped file; a path to a ``.toml`` file -> that file."""
+    if name_or_path.endswith(".toml") or "/" in name_or_path:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ExperimentError(f"experiment file {name_or_path!r} does not exist")
+        return path
+    path = EXPERIMENTS_DIR / f"{name_or_path}.toml"
+    if not path.is_file():
+        raise ExperimentError(
+            f"unknown experiment {name_or_path!r}; available: {available()} "
+            "(or give a path to a .toml file)"
+        )
+    return path
+
+
+def load(name_or_path: str) -> Experiment:
+    """Load and validate an experiment by name or path."""
+    return _load(experiment_path(name_or_path), stack=())
+
+
+def _load(path: Path, stack: tuple[Path, ...]) -> Experiment:
+    where = str(path)
+    if path.resolve() in stack:
+        raise ExperimentError(f"{where}: include cycle through {[str(p) for p in stack]}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ExperimentError(f"{where}: not valid TOML: {exc}") from None
+    _check_keys(data, TOP_KEYS, where, "top level")
+    defaults = _defaults(data, where, "")
+    description = _typed(data, "description", str, where, "", "")
+    includes = tuple(_typed(data, "include", list, where, "", []))
+    runs: list[RunSpec] = []
+    for name in includes:
+        if not isinstance(name, str):
+            raise ExperimentError(f"{where}: include: expected experiment names, got {name!r}")
+        sub = _load(experiment_path(name), (*stack, path.resolve()))
+        for run in sub.runs:
+            changes: dict[str, Any] = {k: defaults[k] for k in OVERRIDABLE if k in data}
+            if "loop" in changes:
+                changes["loop"] = {**run.loop, **changes["loop"]}
+            seeds = changes.get("seeds", run.seeds)
+            per_job = changes.get("seeds_per_job") or run.seeds_per_job
+            changes["seeds_per_job"] = min(per_job, len(seeds))
+            runs.append(dataclasses.replace(run, label=f"{sub.name}/{run.label}", **changes))
+    raw_runs = data.get("runs", [])
+    if not isinstance(raw_runs, list) or not all(isinstance(r, dict) for r in raw_runs):
+        raise ExperimentError(f"{where}: runs: expected an array of tables ([[runs]])")
+    if not raw_runs and not includes:
+        raise ExperimentError(f"{where}: no [[runs]] and no include: nothing to run")
+    for i, raw in enumerate(raw_runs):
+        runs.append(_run(raw, defaults, where, f"runs[{i}]"))
+    seen: set[str] = set()
+    for run in runs:
+        if run.label in seen:
+            raise ExperimentError(f"{where}: run label {run.label!r} is used twice")
+        seen.add(run.label)
+    return Experiment(path.stem, path, description, tuple(runs), includes)
+
+
+BASE = {
+    "envs": (DEFAULT_ENV,),
+    "seeds": tuple(range(10)),
+    "episodes": 200,
+    "seeds_per_job": None,
+    "loop": {},
+    "env_options": {},
+}
+"""What an experiment file that sets nothing gets (``seeds_per_job`` None = all seeds)."""
+
+
+def _defaults(
+    data: dict[str, Any], where: str, prefix: str, base: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """The shared keys of a table (top level or one run), each defaulting to ``base``'s;
+    ``loop`` and ``env_options`` are merged into ``base``'s."""
+    base = BASE if base is None else base
+    out: dict[str, Any] = {}
+    env_ids = _typed(data, "envs", list, where, prefix, list(base["envs"]))
+    if not env_ids:
+        raise ExperimentError(f"{where}: {prefix}envs: must name at least one env")
+    for env_id in env_ids:
+        if env_id not in envs.ENV_IDS:
+            raise ExperimentError(
+                f"{where}: {prefix}envs: unknown env {env_id!r}; registered: {sorted(envs.ENV_IDS)}"
+            )
+    out["envs"] = tuple(env_ids)
+    seeds = data.get("seeds", list(base["seeds"]))
+    if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds >= 1:
+        out["seeds"] = tuple(range(seeds))
+    elif (
+        isinstance(seeds, list)
+        and seeds
+        and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
+        and len(set(seeds)) == len(seeds)
+    ):
+        out["seeds"] = tuple(seeds)
+    else:
+        raise ExperimentError(
+            f"{where}: {prefix}seeds: expected a count >= 1 or a list of distinct seeds >= 0, "
+            f"got {seeds!r}"
+        )
+    out["episodes"] = _positive(data, "episodes", where, prefix, base["episodes"])
+    out["seeds_per_job"] = (
+        _positive(data, "seeds_per_job", where, prefix, 1)
+        if "seeds_per_job" in data
+        else base["seeds_per_job"]
+    )
+    loop = _typed(data, "loop", dict, where, prefix, {})
+    _check_keys(loop, LOOP_KEYS, where, f"{prefix}loop")
+    for key, value in loop.items():
+        minimum = 0 if key == "updates_per_episode" else 1
+        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+            raise ExperimentError(
+                f"{where}: {prefix}loop.{key}: expected an integer >= {minimum}, got {value!r}"
+            )
+    out["loop"] = {**base["loop"], **loop}
+    options = _typed(data, "env_options", dict, where, prefix, {})
+    out["env_options"] = {**base["env_options"], **options}
+    return out
+
+
+def _run(raw: dict[str, Any], defaults: dict[str, Any], where: str, prefix: str) -> RunSpec:
+    _check_keys(raw, RUN_KEYS, where, prefix)
+    for key in ("label", "algo"):
+        if key not in raw:
+            raise ExperimentError(f"{where}: {prefix}: missing required key {key!r}")
+    label = _typed(raw, "label", str, where, f"{prefix}.", "")
+    if not LABEL_RE.match(label):
+        raise ExperimentError(
+            f"{where}: {prefix}.label: {label!r} must start with a letter or digit and use "
+            "only letters, digits, spaces and _.=+:/()-"
+        )
+    prefix = f"{prefix} ({label!r})"
+    algo = _typed(raw, "algo", str, where, f"{prefix}.", "")
+    try:
+        algo_cls = resolve(algo)
+    except ValueError as exc:
+        raise ExperimentError(f"{where}: {prefix}.algo: {exc}") from None
+    own = _defaults(raw, where, f"{prefix}.", defaults)
+    params = dict(_typed(raw, "params", dict, where, f"{prefix}.", {}))
+    if "her" in raw:
+        params["her"] = raw["her"]
+    config = config_from_mapping(algo_cls, params, f"{where}: {prefix}")
+    seeds_per_job = own["seeds_per_job"] or len(own["seeds"])
+    return RunSpec(
+        label=label,
+        algo=algo,
+        algo_config=config,
+        envs=own["envs"],
+        seeds=own["seeds"],
+        episodes=own["episodes"],
+        seeds_per_job=min(seeds_per_job, len(own["seeds"])),
+        loop=own["loop"],
+        env_options=own["env_options"],
+    )
+
+
+def config_from_mapping(algo_cls: type, values: dict[str, Any], where: str) -> Any:
+    """``algo_cls.Config(**values)`` with every value type-checked against the field's type;
+    errors name the field and the allowed fields."""
+    config_cls = algo_cls.Config
+    fields = {f.name for f in dataclasses.fields(config_cls)}
+    hints = typing.get_type_hints(config_cls)
+    kwargs: dict[str, Any] = {}
+    for name, value in values.items():
+        if name not in fields:
+            allowed = sorted(fields) or "none (it has no hyperparameters)"
+            raise ExperimentError(
+                f"{where}: {'her' if name == 'her' else 'params.' + name}: "
+                f"{config_cls.__name__} has no field {name!r}; allowed: {allowed}"
+            )
+        try:
+            kwargs[name] = _coerce(value, hints[name])
+        except (TypeError, ValueError) as exc:
+            raise ExperimentError(f"{where}: params.{name}: {exc}") from None
+    try:
+        return config_cls(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ExperimentError(f"{where}: params: {exc}") from None
+
+
+def _coerce(value: Any, kind: Any) -> Any:
+    if kind is HERConfig:
+        if not isinstance(value, str | dict):
+            raise TypeError(f"expected a HER spec like 'future:4' or 'none', got {value!r}")
+        return HERConfig.parse(value)
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise TypeError(f"expected true or false, got {value!r}")
+        return value
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise TypeError(f"expected an integer, got {value!r}")
+        return value
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise TypeError(f"expected a number, got {value!r}")
+        return float(value)
+    if kind is str:
+        if not isinstance(value, str):
+            raise TypeError(f"expected a string, got {value!r}")
+        return value
+    if typing.get_origin(kind) is tuple:
+        (item, *_) = typing.get_args(kind)
+        if not isinstance(value, list):
+            raise TypeError(f"expected an array, got {value!r}")
+        return tuple(_coerce(v, item) for v in value)
+    raise TypeError(f"fields of type {kind} cannot be set from an experiment file")
+
+
+def _check_keys(data: dict[str, Any], allowed: tuple[str, ...], where: str, section: str) -> None:
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        raise ExperimentError(
+            f"{where}: {section}: unknown key(s) {unknown}; allowed: {sorted(allowed)}"
+        )
+
+
+def _typed(data: dict[str, Any], key: str, kind: type, where: str, prefix: str, default: Any):
+    if key not in data:
+        return default
+    value = data[key]
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        names = {str: "a string", list: "an array", dict: "a table", int: "an integer"}
+        raise ExperimentError(
+            f"{where}: {prefix}{key}: expected {names.get(kind, kind.__name__)}, got {value!r}"
+        )
+    return value
+
+
+def _positive(data: dict[str, Any], key: str, where: str, prefix: str, default: int) -> int:
+    value = _typed(data, key, int, where, prefix, default)
+    if value < 1:
+        raise ExperimentError(f"{where}: {prefix}{key}: expected an integer >= 1, got {value!r}")
+    return value

@@ -1,0 +1,223 @@
+"""A job: one (experiment, env, algorithm config, seed group), trained as one population.
+
+A job is identified by the hash of its resolved config (``config.json``: everything needed to
+rerun it). :func:`run_job` trains it from that config alone and returns every output file as
+bytes, so any executor (a local process, a Ray task on another machine) can run it and the
+driver writes the results.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import io
+import json
+import os
+import platform
+import re
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CONFIG_FORMAT = 1
+"""Bump when the meaning of a config field changes: old results then get new hashes."""
+
+TRAIN_CSV = ("member", "seed", "episode", "return", "success", "length")
+EVAL_CSV = ("member", "seed", "episode", "success_rate", "mean_return", "mean_steps", "diverged")
+TIMING_CSV = ("episode", "wall_s")
+OUTPUT_FILES = ("train.csv", "eval.csv", "timing.csv", "policy.pt")
+
+
+def _jsonable(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def canonical_json(value: Any) -> str:
+    return json.dumps(_jsonable(value), sort_keys=True, separators=(",", ":"))
+
+
+def slug(text: str) -> str:
+    """A path component for an env id or a run label ("PAMDP/UAVNav-v0" -> "UAVNav-v0")."""
+    text = text.split("/", 1)[1] if text.startswith("PAMDP/") else text
+    return re.sub(r"[^A-Za-z0-9_.=+-]+", "_", text).strip("_") or "_"
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of work; ``config`` is the resolved config written to ``config.json``."""
+
+    experiment: str
+    env: str
+    label: str
+    config: dict[str, Any]
+
+    @classmethod
+    def create(
+        cls,
+        experiment: str,
+        env: str,
+        label: str,
+        algo: str,
+        algo_config: Any,
+        loop: Any,
+        seeds: tuple[int, ...] | list[int],
+    ) -> Job:
+        loop_dict = _jsonable(loop)
+        config = {
+            "format": CONFIG_FORMAT,
+            "experiment": experiment,
+            "label": label,
+            "env": env,
+            "env_options": loop_dict.pop("env_options"),
+            "algo": algo,
+            "algo_config": _jsonable(algo_config),
+            "loop": loop_dict,
+            "seeds": [int(s) for s in seeds],
+        }
+        return cls(experiment, env, label, config)
+
+    @property
+    def hash(self) -> str:
+        """Hash of what determines the numbers (not the experiment name or label, so an
+        identical job in two experiments has one hash)."""
+        payload = {k: v for k, v in self.config.items() if k not in ("experiment", "label")}
+        return hashlib.sha256(canonical_json(payload).encode()).hexdigest()[:16]
+
+    @property
+    def seeds(self) -> list[int]:
+        return list(self.config["seeds"])
+
+    @property
+    def seed_episodes(self) -> int:
+        return len(self.config["seeds"]) * int(self.config["loop"]["episodes"])
+
+    def relpath(self) -> Path:
+        return Path("runs", self.experiment, slug(self.env), slug(self.label), self.hash)
+
+    def describe(self) -> str:
+        seeds = self.config["seeds"]
+        span = f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else f"{seeds[0]}"
+        return f"{self.label} on {self.env} seeds {span}"
+
+
+@dataclass
+class JobOutput:
+    """Everything a finished job writes, as bytes, plus its run facts for the manifest."""
+
+    files: dict[str, bytes]
+    started: str
+    ended: str
+    wall_s: float
+    host: str
+    pid: int
+    torch_threads: int
+    diverged: list[bool]
+
+
+def _csv_bytes(columns: tuple[str, ...], data: dict[str, np.ndarray]) -> bytes:
+    """Deterministic CSV: integers as integers, floats in shortest round-trip form."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(columns)
+    n = len(data[columns[0]])
+    cols = [np.asarray(data[c]) for c in columns]
+    for i in range(n):
+        writer.writerow(
+            [str(int(c[i])) if c.dtype.kind in "iub" else repr(float(c[i])) for c in cols]
+        )
+    return out.getvalue().encode()
+
+
+def build(config: dict[str, Any]) -> tuple[type, Any, Any]:
+    """The algorithm class, its Config instance and the LoopConfig from a resolved config."""
+    from algorithms import resolve
+    from benchmark.experiments import config_from_mapping
+    from benchmark.loop import LoopConfig
+
+    algo_cls = resolve(config["algo"])
+    algo_config = config_from_mapping(algo_cls, dict(config["algo_config"]), "config.json")
+    loop = LoopConfig(**config["loop"], env_options=dict(config["env_options"]))
+    return algo_cls, algo_config, loop
+
+
+def run_job(
+    config: dict[str, Any],
+    progress: Callable[[int], None] | None = None,
+    threads: int = 1,
+) -> JobOutput:
+    """Train the job described by ``config`` (a ``config.json``) and return its files.
+    ``progress(n)`` is called after every episode with the number of seeds trained."""
+    import torch
+
+    from benchmark.loop import train
+
+    torch.set_num_threads(threads)
+    algo_cls, algo_config, loop = build(config)
+    seeds = list(config["seeds"])
+    started = datetime.now(UTC).isoformat(timespec="seconds")
+    t0 = time.perf_counter()
+    wall: list[float] = []
+
+    def on_episode(episode: int) -> None:
+        wall.append(time.perf_counter() - t0)
+        if progress is not None:
+            progress(len(seeds))
+
+    result = train(config["env"], algo_cls, algo_config, seeds, loop, on_episode)
+    policy = io.BytesIO()
+    torch.save(
+        {
+            "config": config,
+            "algo_class": f"{algo_cls.__module__}:{algo_cls.__qualname__}",
+            "state": result.agent.state_dict(),
+        },
+        policy,
+    )
+    files = {
+        "train.csv": _csv_bytes(TRAIN_CSV, result.train),
+        "eval.csv": _csv_bytes(EVAL_CSV, result.evaluation),
+        "timing.csv": _csv_bytes(
+            TIMING_CSV,
+            {"episode": np.arange(len(wall)), "wall_s": np.round(np.asarray(wall), 3)},
+        ),
+        "policy.pt": policy.getvalue(),
+    }
+    return JobOutput(
+        files=files,
+        started=started,
+        ended=datetime.now(UTC).isoformat(timespec="seconds"),
+        wall_s=round(time.perf_counter() - t0, 3),
+        host=platform.node(),
+        pid=os.getpid(),
+        torch_threads=torch.get_num_threads(),
+        diverged=[bool(d) for d in result.diverged],
+    )
+
+
+def load_policy(path: str | Path) -> tuple[Any, dict[str, Any]]:
+    """Rebuild a trained population from ``policy.pt`` for evaluation alone: returns the
+    algorithm object (weights loaded) and the job's config."""
+    import torch
+
+    from benchmark.loop import make_agent
+
+    blob = torch.load(path, map_location="cpu", weights_only=False)
+    config = blob["config"]
+    algo_cls, algo_config, loop = build(config)
+    agent = make_agent(algo_cls, algo_config, config["env"], config["seeds"], loop.env_options)
+    agent.load_state_dict(blob["state"])
+    return agent, config

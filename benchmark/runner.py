@@ -1,0 +1,170 @@
+"""Run an experiment's jobs into a results store, resumably and safely beside other runners.
+
+For each job, in file order: skip it if it has ``DONE``; take its lock (or defer it if a live
+runner holds it); copy the files of an identical finished job if the store has one;
+otherwise train it on the executor and write its files, ``DONE`` last. Deferred jobs are
+waited for at the end and taken over if their runner dies. Everything that could be wrong
+with the experiment or the store is checked before the first job starts.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+from benchmark.executors import Executor
+from benchmark.experiments import Experiment
+from benchmark.jobs import Job
+from benchmark.store import ResultsStore
+
+POLL_S = 0.5
+
+
+@dataclass
+class RunReport:
+    """What one runner did."""
+
+    ran: list[Job] = field(default_factory=list)
+    copied: list[Job] = field(default_factory=list)
+    skipped: list[Job] = field(default_factory=list)
+    """Already done (by an earlier run or by another runner while we waited)."""
+    failed: list[tuple[Job, str]] = field(default_factory=list)
+    wall_s: float = 0.0
+
+    def summary(self) -> str:
+        parts = [
+            f"ran {len(self.ran)}",
+            f"copied {len(self.copied)} (identical finished jobs)",
+            f"skipped {len(self.skipped)} (done)",
+            f"failed {len(self.failed)}",
+        ]
+        return ", ".join(parts) + f"; {self.wall_s:.1f} s"
+
+
+def run_experiment(
+    experiment: Experiment,
+    store: ResultsStore,
+    executor: Executor,
+    show_progress: bool = True,
+) -> RunReport:
+    return run_jobs(experiment.jobs(), experiment.name, store, executor, show_progress)
+
+
+def run_jobs(
+    jobs: list[Job],
+    name: str,
+    store: ResultsStore,
+    executor: Executor,
+    show_progress: bool = True,
+) -> RunReport:
+    """Run ``jobs`` (of one or several experiments) on one executor; longest jobs first, so
+    the pool is not left waiting on one long job at the end."""
+    from tqdm import tqdm
+
+    start = time.perf_counter()
+    for job in jobs:  # refuse a mismatched folder before anything runs
+        store.check_config(job)
+    report = RunReport()
+    todo = sorted((j for j in jobs if not store.is_done(j)), key=lambda j: -j.seed_episodes)
+    report.skipped.extend(j for j in jobs if store.is_done(j))
+    job_bar = tqdm(
+        total=len(jobs),
+        initial=len(jobs) - len(todo),
+        desc=f"{name}: jobs",
+        unit="job",
+        disable=not show_progress,
+        position=0,
+    )
+    ep_bar = tqdm(
+        total=sum(j.seed_episodes for j in todo),
+        desc=f"{name}: seed-episodes",
+        unit="ep",
+        disable=not show_progress,
+        position=1,
+        smoothing=0.05,
+    )
+    keys = {id(job): i for i, job in enumerate(todo)}
+    executor.on_progress = lambda _key, n: ep_bar.update(n)
+    queue: deque[Job] = deque(todo)
+    deferred: list[Job] = []
+    twins: list[Job] = []
+    running: dict[Any, Job] = {}
+    try:
+        while queue or running or deferred or twins:
+            while queue and len(running) < executor.workers:
+                job = queue.popleft()
+                if store.is_done(job):
+                    report.skipped.append(job)
+                    ep_bar.update(job.seed_episodes)
+                    job_bar.update(1)
+                    continue
+                if job.hash in {j.hash for j in running.values()}:
+                    twins.append(job)  # an identical job is training: copy it when done
+                    continue
+                if not store.try_lock(job):
+                    deferred.append(job)
+                    continue
+                if store.is_done(job):  # finished between the check and the lock
+                    store.unlock(job)
+                    report.skipped.append(job)
+                    ep_bar.update(job.seed_episodes)
+                    job_bar.update(1)
+                    continue
+                store.begin(job)
+                source = store.find_identical(job)
+                if source is not None:
+                    store.copy_from(job, source)
+                    store.unlock(job)
+                    report.copied.append(job)
+                    ep_bar.update(job.seed_episodes)
+                    job_bar.update(1)
+                    continue
+                running[executor.submit(keys[id(job)], job.config)] = job
+            if running:
+                finished = executor.wait(running, timeout=POLL_S)
+                for _key, n in executor.progress():
+                    ep_bar.update(n)
+                for handle in finished:
+                    job = running.pop(handle)
+                    try:
+                        output = executor.result(handle)
+                    except Exception as exc:
+                        report.failed.append((job, f"{type(exc).__name__}: {exc}"))
+                        tqdm.write(f"FAILED {job.describe()}: {type(exc).__name__}: {exc}")
+                    else:
+                        store.finish(job, output, executor.name, {"workers": executor.workers})
+                        report.ran.append(job)
+                    finally:
+                        store.unlock(job)
+                    job_bar.update(1)
+                    queue.extendleft(reversed(twins))
+                    twins = []
+            elif deferred:
+                # Another runner holds these: wait until they are done or its lock goes.
+                time.sleep(POLL_S)
+                still = []
+                for job in deferred:
+                    state = store.status(job)
+                    if state == "done":
+                        report.skipped.append(job)
+                        ep_bar.update(job.seed_episodes)
+                        job_bar.update(1)
+                    elif state == "running":
+                        still.append(job)
+                    else:
+                        queue.append(job)
+                deferred = still
+    finally:
+        for job in running.values():
+            store.unlock(job)
+        executor.close()
+        ep_bar.close()
+        job_bar.close()
+    report.wall_s = time.perf_counter() - start
+    return report
+
+
+def job_states(experiment: Experiment, store: ResultsStore) -> list[tuple[Job, str]]:
+    return [(job, store.status(job)) for job in experiment.jobs()]

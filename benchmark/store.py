@@ -1,0 +1,260 @@
+"""The results store (DESIGN section 6): one folder per job under ``<root>/runs/``.
+
+::
+
+    runs/<experiment>/<env>/<label>/<job-hash>/
+        config.json    resolved config (written first; must match the job to be reused)
+        manifest.json  package versions, git commit, threads, host, start / end times
+        train.csv  eval.csv  timing.csv  policy.pt
+        DONE           written last: a job with DONE is never run again
+        .lock          while a runner owns the job (JSON: host, pid, started)
+
+Every file is written atomically (temporary file in the same folder, fsync, ``os.replace``),
+so a killed runner leaves either a whole file or none. A lock is taken with
+``O_CREAT | O_EXCL``; a lock whose process is dead (same host) is stale and is taken over.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import platform
+import socket
+import subprocess
+import sys
+from datetime import UTC, datetime
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from benchmark.jobs import Job, JobOutput, canonical_json
+
+PACKAGES = ("torch", "numpy", "gymnasium", "pettingzoo", "scipy", "pandas", "matplotlib")
+
+
+class StoreError(RuntimeError):
+    """A results folder that cannot be used as asked (e.g. written by another config)."""
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the whole new one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def git_commit(cwd: Path | None = None) -> dict[str, Any]:
+    """The repository's commit and whether the work tree had changes (None outside git)."""
+    cwd = cwd or Path(__file__).resolve().parent.parent
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return {"commit": None, "dirty": None}
+    return {"commit": commit, "dirty": bool(dirty)}
+
+
+def package_versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+class ResultsStore:
+    """A results root (default ``results/``)."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+
+    def job_dir(self, job: Job) -> Path:
+        return self.root / job.relpath()
+
+    # ------------------------------------------------------------------ state
+    def is_done(self, job: Job) -> bool:
+        return (self.job_dir(job) / "DONE").is_file()
+
+    def lock_owner(self, job: Job) -> dict[str, Any] | None:
+        """The live owner of the job's lock, or None (no lock, or a stale one)."""
+        info = self._read_lock(self.job_dir(job) / ".lock")
+        if info is None or self._stale(info):
+            return None
+        return info
+
+    def status(self, job: Job) -> str:
+        """ "done", "running" (a live lock), "interrupted" (started, no DONE, no live lock)
+        or "missing"."""
+        if self.is_done(job):
+            return "done"
+        if self.lock_owner(job) is not None:
+            return "running"
+        return "interrupted" if self.job_dir(job).exists() else "missing"
+
+    def check_config(self, job: Job) -> None:
+        """Raise StoreError if the job's folder holds a config.json that is not this job's."""
+        path = self.job_dir(job) / "config.json"
+        if not path.exists():
+            return
+        try:
+            stored = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise StoreError(f"{path}: unreadable config.json ({exc}); remove the folder") from None
+        if canonical_json(stored) != canonical_json(job.config):
+            diff = sorted(
+                k
+                for k in set(stored) | set(job.config)
+                if canonical_json(stored.get(k)) != canonical_json(job.config.get(k))
+            )
+            raise StoreError(
+                f"{path}: this results folder was written by a different config (differs in "
+                f"{diff}); it is not reused. Remove the folder or use another --results root."
+            )
+
+    def find_identical(self, job: Job) -> Path | None:
+        """A finished folder of an identical job (same hash, same config) elsewhere in the
+        store, e.g. the same HER-PDQN run in two experiments; its files can be copied."""
+        for done in sorted(self.root.glob(f"runs/*/*/*/{job.hash}/DONE")):
+            folder = done.parent
+            if folder == self.job_dir(job):
+                continue
+            try:
+                stored = json.loads((folder / "config.json").read_text())
+            except (OSError, json.JSONDecodeError):
+                continue
+            same = {k: v for k, v in stored.items() if k not in ("experiment", "label")}
+            mine = {k: v for k, v in job.config.items() if k not in ("experiment", "label")}
+            if canonical_json(same) == canonical_json(mine):
+                return folder
+        return None
+
+    # ------------------------------------------------------------------ locking
+    def _read_lock(self, path: Path) -> dict[str, Any] | None:
+        try:
+            return json.loads(path.read_text())
+        except FileNotFoundError:
+            return None
+        except (OSError, json.JSONDecodeError):
+            # A lock being written right now reads as empty; treat it as held.
+            return {"host": socket.gethostname(), "pid": os.getpid(), "partial": True}
+
+    def _stale(self, info: dict[str, Any]) -> bool:
+        if info.get("partial"):
+            return False
+        return info.get("host") == socket.gethostname() and not _pid_alive(int(info["pid"]))
+
+    def try_lock(self, job: Job) -> bool:
+        """Take the job's lock for this process; False if a live runner holds it."""
+        folder = self.job_dir(job)
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / ".lock"
+        for _ in range(3):
+            try:
+                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                info = self._read_lock(path)
+                if info is None:
+                    continue
+                if not self._stale(info):
+                    return False
+                # Stale: move it aside; of two runners doing this at once only one succeeds.
+                with contextlib.suppress(FileNotFoundError):
+                    os.rename(path, folder / f".lock.stale.{os.getpid()}")
+                    (folder / f".lock.stale.{os.getpid()}").unlink()
+                continue
+            with os.fdopen(fd, "w") as fh:
+                json.dump(
+                    {
+                        "host": socket.gethostname(),
+                        "pid": os.getpid(),
+                        "started": datetime.now(UTC).isoformat(timespec="seconds"),
+                    },
+                    fh,
+                )
+            return True
+        return False
+
+    def unlock(self, job: Job) -> None:
+        path = self.job_dir(job) / ".lock"
+        info = self._read_lock(path)
+        if info is not None and int(info.get("pid", -1)) == os.getpid():
+            path.unlink(missing_ok=True)
+
+    # ------------------------------------------------------------------ writing
+    def begin(self, job: Job) -> None:
+        """Write config.json (the lock must be held); refuse a folder of another config."""
+        self.check_config(job)
+        folder = self.job_dir(job)
+        for stale in (folder / "DONE", folder / "manifest.json", *folder.glob(".*.tmp")):
+            stale.unlink(missing_ok=True)  # leftovers of a killed runner
+        atomic_write(folder / "config.json", (json.dumps(job.config, indent=2) + "\n").encode())
+
+    def finish(self, job: Job, output: JobOutput, executor: str, extra: dict[str, Any]) -> None:
+        """Write the job's files, its manifest, then DONE."""
+        folder = self.job_dir(job)
+        for name, data in output.files.items():
+            atomic_write(folder / name, data)
+        manifest = {
+            "job": job.hash,
+            "experiment": job.experiment,
+            "label": job.label,
+            "env": job.env,
+            "seeds": job.seeds,
+            "diverged": output.diverged,
+            "started": output.started,
+            "ended": output.ended,
+            "wall_s": output.wall_s,
+            "host": output.host,
+            "worker_pid": output.pid,
+            "runner_pid": os.getpid(),
+            "torch_threads": output.torch_threads,
+            "executor": executor,
+            "cpu_count": os.cpu_count(),
+            "platform": platform.platform(),
+            "argv": sys.argv,
+            "packages": package_versions(),
+            "git": git_commit(),
+            **extra,
+        }
+        atomic_write(folder / "manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
+        atomic_write(folder / "DONE", b"")
+
+    def copy_from(self, job: Job, source: Path) -> None:
+        """Finish ``job`` with the files of an identical finished job."""
+        folder = self.job_dir(job)
+        for name in ("train.csv", "eval.csv", "timing.csv", "policy.pt"):
+            atomic_write(folder / name, (source / name).read_bytes())
+        manifest = json.loads((source / "manifest.json").read_text())
+        manifest.update(
+            experiment=job.experiment,
+            label=job.label,
+            copied_from=str(source.relative_to(self.root)),
+            runner_pid=os.getpid(),
+        )
+        atomic_write(folder / "manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
+        atomic_write(folder / "DONE", b"")

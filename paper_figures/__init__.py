@@ -1,0 +1,1 @@
+"""Figures, tables and aggregate statistics drawn from ``results/``."""

@@ -1,0 +1,340 @@
+"""The runner and the results store: resume after SIGKILL with identical bytes, two runners on
+one folder, malformed experiments, a folder of another config, identical-job reuse, the
+local and Ray executors, and reloading a saved policy."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmark import experiments
+from benchmark.__main__ import main
+from benchmark.experiments import ExperimentError
+from benchmark.jobs import load_policy
+from benchmark.store import ResultsStore
+
+SMALL_RUN = """
+[[runs]]
+label = "HER-PDQN"
+algo = "pdqn"
+her = "future:4"
+[runs.params]
+hidden = [16, 16]
+batch_size = 16
+"""
+
+TWO_JOBS = (
+    """
+description = "runner test"
+seeds = 2
+episodes = {episodes}
+seeds_per_job = 1
+[loop]
+updates_per_episode = {updates}
+eval_every = 5
+eval_goals = 4
+"""
+    + SMALL_RUN
+)
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def _cli(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "benchmark", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+    )
+
+
+def _outputs(root: Path) -> dict[str, bytes]:
+    """Every deterministic output file (CSV of training and evaluation, config) by path."""
+    files = {}
+    for path in sorted(root.glob("runs/**/*")):
+        if path.name in ("train.csv", "eval.csv", "config.json", "DONE"):
+            files[str(path.relative_to(root))] = path.read_bytes()
+    return files
+
+
+# ---------------------------------------------------------------------------- experiments
+def test_every_shipped_experiment_loads_and_expands() -> None:
+    for name in experiments.available():
+        exp = experiments.load(name)
+        jobs = exp.jobs()
+        assert jobs, name
+        assert len({(j.env, j.label, tuple(j.seeds)) for j in jobs}) == len(jobs)
+    fig3 = experiments.load("fig3")
+    labels = {j.label: j for j in fig3.jobs()}
+    assert labels["HER-PDQN"].config["algo_config"]["her"] == {"strategy": "future", "m": 4}
+    assert labels["P-DQN"].config["algo_config"]["her"] == {"strategy": "none", "m": 0}
+    assert labels["HER-PDQN"].config["algo_config"]["lr_critic"] == 1e-2  # the paper's
+    assert sorted({j.config["loop"]["episodes"] for j in fig3.jobs()}) == [200, 1000]
+    assert sum(j.seed_episodes for j in fig3.jobs()) == 10 * 200 * 2 + 10 * 1000
+
+
+def test_quick_includes_every_experiment_shrunk() -> None:
+    quick = experiments.load("quick")
+    jobs = quick.jobs()
+    assert {j.label.split("/")[0] for j in jobs} == {"fig3", "fig4", "obstacles", "baselines"}
+    assert all(j.config["seeds"] == [0, 1] for j in jobs)
+    assert all(j.config["loop"]["episodes"] == 10 for j in jobs)
+    full = sum(len(experiments.load(n).jobs()) for n in quick.includes)
+    assert len(jobs) <= full
+
+
+def test_identical_jobs_share_a_hash_across_experiments() -> None:
+    fig3 = {j.label: j for j in experiments.load("fig3").jobs()}
+    fig4 = {j.label: j for j in experiments.load("fig4").jobs()}
+    assert fig3["HER-PDQN"].hash == fig4["HER-PDQN m=4"].hash
+    assert fig3["HER-PDQN"].relpath() != fig4["HER-PDQN m=4"].relpath()
+    assert fig4["HER-PDQN m=2"].hash != fig4["HER-PDQN m=4"].hash
+
+
+MALFORMED = {
+    "unknown top-level key": ('seed = 3\n[[runs]]\nlabel = "a"\nalgo = "pdqn"\n', "'seed'"),
+    "unknown run key": ('[[runs]]\nlabel = "a"\nalgo = "pdqn"\nlr = 1\n', "'lr'"),
+    "wrong type": ('episodes = "ten"\n[[runs]]\nlabel = "a"\nalgo = "pdqn"\n', "episodes"),
+    "unknown env": (
+        'envs = ["PAMDP/Nope-v0"]\n[[runs]]\nlabel = "a"\nalgo = "pdqn"\n',
+        "PAMDP/Nope-v0",
+    ),
+    "unknown algorithm": ('[[runs]]\nlabel = "a"\nalgo = "pdqnn"\n', "pdqnn"),
+    "unknown hyperparameter": (
+        '[[runs]]\nlabel = "a"\nalgo = "pdqn"\n[runs.params]\nlearning_rate = 0.1\n',
+        "learning_rate",
+    ),
+    "hyperparameter of the wrong type": (
+        '[[runs]]\nlabel = "a"\nalgo = "pdqn"\n[runs.params]\nbatch_size = 1.5\n',
+        "batch_size",
+    ),
+    "bad HER spec": ('[[runs]]\nlabel = "a"\nalgo = "pdqn"\nher = "sometimes:4"\n', "sometimes"),
+    "HER on an algorithm without it": (
+        '[[runs]]\nlabel = "a"\nalgo = "random"\nher = "future:4"\n',
+        "her",
+    ),
+    "not TOML": ("[[runs]\nlabel = ", "not valid TOML"),
+    "duplicate label": (
+        '[[runs]]\nlabel = "a"\nalgo = "pdqn"\n[[runs]]\nlabel = "a"\nalgo = "mpdqn"\n',
+        "used twice",
+    ),
+    "missing algo": ('[[runs]]\nlabel = "a"\n', "algo"),
+    "no runs": ('description = "x"\n', "nothing to run"),
+    "bad loop key": (
+        '[loop]\nupdates = 3\n[[runs]]\nlabel = "a"\nalgo = "pdqn"\n',
+        "updates",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(MALFORMED))
+def test_malformed_experiment_is_refused_and_nothing_is_written(
+    tmp_path: Path, case: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text, needle = MALFORMED[case]
+    path = _write(tmp_path / "bad.toml", text)
+    with pytest.raises(ExperimentError) as info:
+        experiments.load(str(path))
+    assert str(path) in str(info.value) and needle in str(info.value), str(info.value)
+    results = tmp_path / "results"
+    code = main(["run", str(path), "--results", str(results), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert needle in err and str(path) in err
+    assert not results.exists()
+
+
+def test_unknown_experiment_name_lists_the_available(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(["run", "fig33", "--results", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "fig33" in err and "fig3" in err
+    assert not (tmp_path / "r").exists()
+
+
+# ---------------------------------------------------------------------------- store
+def test_run_writes_the_documented_files_and_resume_skips(tmp_path: Path) -> None:
+    exp_path = _write(tmp_path / "two.toml", TWO_JOBS.format(episodes=5, updates=2))
+    results = tmp_path / "results"
+    first = _cli("run", str(exp_path), "--results", str(results), "--workers", "1", "--no-progress")
+    assert first.returncode == 0, first.stderr
+    assert "ran 2" in first.stdout
+    folders = sorted(p.parent for p in results.glob("runs/two/UAVNav-v0/HER-PDQN/*/DONE"))
+    assert len(folders) == 2
+    for folder in folders:
+        names = {p.name for p in folder.iterdir()}
+        assert {"config.json", "manifest.json", "train.csv", "eval.csv", "policy.pt"} <= names
+        assert ".lock" not in names
+        manifest = json.loads((folder / "manifest.json").read_text())
+        assert manifest["packages"]["torch"].startswith("2.13")
+        assert manifest["torch_threads"] == 1
+        train = pd.read_csv(folder / "train.csv")
+        assert list(train.columns) == ["member", "seed", "episode", "return", "success", "length"]
+        assert len(train) == 5
+        ev = pd.read_csv(folder / "eval.csv")
+        assert list(ev["episode"]) == [0, 5]
+    again = _cli("run", str(exp_path), "--results", str(results), "--workers", "1", "--no-progress")
+    assert again.returncode == 0 and "ran 0" in again.stdout and "skipped 2" in again.stdout
+    status = _cli("status", str(exp_path), "--results", str(results))
+    assert "done   2" in status.stdout and "missing   0" in status.stdout
+
+
+def test_folder_of_another_config_is_not_reused(tmp_path: Path) -> None:
+    exp_path = _write(tmp_path / "two.toml", TWO_JOBS.format(episodes=3, updates=1))
+    results = tmp_path / "results"
+    assert _cli("run", str(exp_path), "--results", str(results), "--workers", "1").returncode == 0
+    config_path = sorted(results.glob("runs/two/*/*/*/config.json"))[0]
+    config = json.loads(config_path.read_text())
+    config["algo_config"]["lr_critic"] = 0.5
+    config_path.write_text(json.dumps(config))
+    before = _outputs(results)
+    proc = _cli("run", str(exp_path), "--results", str(results), "--workers", "1")
+    assert proc.returncode == 2
+    assert "different config" in proc.stderr and "algo_config" in proc.stderr
+    assert _outputs(results) == before
+
+
+def test_identical_job_is_copied_not_retrained(tmp_path: Path) -> None:
+    results = tmp_path / "results"
+    a = _write(tmp_path / "a.toml", TWO_JOBS.format(episodes=3, updates=1))
+    b = _write(tmp_path / "b.toml", TWO_JOBS.format(episodes=3, updates=1).replace("HER-PDQN", "X"))
+    assert _cli("run", str(a), "--results", str(results), "--workers", "1").returncode == 0
+    proc = _cli("run", str(b), "--results", str(results), "--workers", "1", "--no-progress")
+    assert proc.returncode == 0 and "copied 2" in proc.stdout and "ran 0" in proc.stdout
+    for src in results.glob("runs/a/*/*/*/train.csv"):
+        dst = results / "runs" / "b" / src.parts[-4] / "X" / src.parts[-2] / "train.csv"
+        assert dst.read_bytes() == src.read_bytes()
+
+
+def _wait_for(predicate, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.05)
+
+
+def test_sigkill_mid_job_then_resume_gives_identical_bytes(tmp_path: Path) -> None:
+    exp_path = _write(tmp_path / "kill.toml", TWO_JOBS.format(episodes=30, updates=5))
+    reference = tmp_path / "reference"
+    proc = _cli("run", str(exp_path), "--results", str(reference), "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
+    killed = tmp_path / "killed"
+    runner = subprocess.Popen(
+        [sys.executable, "-m", "benchmark", "run", str(exp_path), "--results", str(killed)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        # Kill while the second job trains: the first is done, the second is locked.
+        _wait_for(lambda: len(list(killed.glob("runs/**/DONE"))) >= 1, 120, "the first job")
+        _wait_for(lambda: len(list(killed.glob("runs/**/.lock"))) >= 1, 60, "the second job")
+        os.killpg(runner.pid, signal.SIGKILL)
+    finally:
+        runner.wait(timeout=30)
+    assert len(list(killed.glob("runs/**/DONE"))) == 1, "the kill came too late to test resume"
+    status = _cli("status", str(exp_path), "--results", str(killed), "-v")
+    assert "interrupted" in status.stdout  # a dead runner's lock is not "running"
+    resumed = _cli("run", str(exp_path), "--results", str(killed), "--no-progress")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "ran 1" in resumed.stdout and "skipped 1" in resumed.stdout
+    assert _outputs(killed) == _outputs(reference)
+    assert not list(killed.glob("runs/**/.lock")) and not list(killed.glob("runs/**/*.tmp"))
+
+
+def test_two_runners_at_once_run_every_job_once(tmp_path: Path) -> None:
+    text = TWO_JOBS.format(episodes=4, updates=1).replace("seeds = 2", "seeds = 4")
+    exp_path = _write(tmp_path / "pair.toml", text)
+    shared = tmp_path / "shared"
+    cmd = [sys.executable, "-m", "benchmark", "run", str(exp_path), "--results", str(shared)]
+    procs = [
+        subprocess.Popen(
+            [*cmd, "--workers", "1", "--no-progress"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
+    ran = [int(o[0].split("ran ")[1].split(",")[0]) for o in outs]
+    assert sum(ran) == 4, outs
+    runners = {
+        json.loads(m.read_text())["runner_pid"] for m in shared.glob("runs/**/manifest.json")
+    }
+    assert runners <= {p.pid for p in procs}
+    reference = tmp_path / "reference"
+    assert _cli("run", str(exp_path), "--results", str(reference), "--workers", "1").returncode == 0
+    assert _outputs(shared) == _outputs(reference)
+
+
+# ---------------------------------------------------------------------------- executors
+def test_local_pool_and_serial_write_the_same_bytes(tmp_path: Path) -> None:
+    exp_path = _write(tmp_path / "pool.toml", TWO_JOBS.format(episodes=3, updates=1))
+    serial, pool = tmp_path / "serial", tmp_path / "pool"
+    assert _cli("run", str(exp_path), "--results", str(serial), "--workers", "1").returncode == 0
+    proc = _cli("run", str(exp_path), "--results", str(pool), "--workers", "2", "--no-progress")
+    assert proc.returncode == 0 and "local x2" in proc.stdout, proc.stdout + proc.stderr
+    assert _outputs(serial) == _outputs(pool)
+
+
+def test_ray_executor_on_a_local_instance(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    exp_path = _write(tmp_path / "ray.toml", TWO_JOBS.format(episodes=3, updates=1))
+    serial, via_ray = tmp_path / "serial", tmp_path / "ray"
+    assert _cli("run", str(exp_path), "--results", str(serial), "--workers", "1").returncode == 0
+    proc = _cli(
+        "run", str(exp_path), "--results", str(via_ray), "--executor", "ray", "--workers", "2"
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "executor ray" in proc.stdout
+    assert _outputs(serial) == _outputs(via_ray)
+    manifest = json.loads(next(via_ray.glob("runs/**/manifest.json")).read_text())
+    assert manifest["executor"] == "ray"
+
+
+# ---------------------------------------------------------------------------- policies
+def test_saved_policy_reloads_and_evaluates_as_recorded(tmp_path: Path) -> None:
+    from benchmark.evaluate import EVAL_SEED, Evaluator
+
+    exp_path = _write(tmp_path / "pol.toml", TWO_JOBS.format(episodes=5, updates=3))
+    results = tmp_path / "results"
+    assert _cli("run", str(exp_path), "--results", str(results), "--workers", "1").returncode == 0
+    store = ResultsStore(results)
+    job = experiments.load(str(exp_path)).jobs()[0]
+    folder = store.job_dir(job)
+    agent, config = load_policy(folder / "policy.pt")
+    assert config == json.loads((folder / "config.json").read_text())
+    evaluator = Evaluator(config["env"], 1, config["loop"]["eval_goals"], EVAL_SEED, {})
+    result = evaluator(agent)
+    evaluator.close()
+    recorded = pd.read_csv(folder / "eval.csv").iloc[-1]
+    assert np.isclose(result.mean_return[0], recorded["mean_return"])
+    assert np.isclose(result.success_rate[0], recorded["success_rate"])
+
+
+def test_identical_jobs_in_one_run_train_once(tmp_path: Path) -> None:
+    text = TWO_JOBS.format(episodes=3, updates=1).replace("seeds = 2", "seeds = 1")
+    text += SMALL_RUN.replace('label = "HER-PDQN"', 'label = "Same again"')
+    exp_path = _write(tmp_path / "twins.toml", text)
+    proc = _cli("run", str(exp_path), "--results", str(tmp_path / "r"), "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    assert "ran 1" in proc.stdout and "copied 1" in proc.stdout

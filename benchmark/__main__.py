@@ -5,6 +5,7 @@
     python -m benchmark status [fig3 ...]        # done / running / missing jobs
     python -m benchmark list                     # experiments, envs, algorithms
     python -m benchmark report                   # final success per experiment, env, run
+    python -m benchmark rollouts                 # references + trajectories for the figures
     python -m benchmark train --algo pdqn --her future:4 --seeds 0-9 --episodes 200
 
 ``train`` trains one configuration in memory and prints a per-seed table (nothing written).
@@ -220,6 +221,18 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_rollouts(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from benchmark.rollouts import write_references, write_trajectories
+
+    root = Path(args.results)
+    print(f"wrote {write_references(root, args.eval_goals)}")
+    for path in write_trajectories(root):
+        print(f"wrote {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m benchmark",
@@ -244,6 +257,11 @@ def main(argv: list[str] | None = None) -> int:
     st.add_argument("--episodes", type=_positive_int)
     st.add_argument("--results", default="results")
     st.add_argument("-v", "--verbose", action="store_true", help="one line per job")
+    ro = sub.add_parser(
+        "rollouts", help="reference scores and greedy trajectories the figures need"
+    )
+    ro.add_argument("--results", default="results")
+    ro.add_argument("--eval-goals", type=_positive_int, default=100)
     rp = sub.add_parser("report", help="final evaluation success of every finished run")
     rp.add_argument("--results", default="results")
     t = sub.add_parser("train", help="train one configuration and print its result")
@@ -274,6 +292,7 @@ def main(argv: list[str] | None = None) -> int:
         "list": cmd_list,
         "status": cmd_status,
         "report": cmd_report,
+        "rollouts": cmd_rollouts,
     }
     try:
         return commands[args.command](args)

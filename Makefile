@@ -6,7 +6,8 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_DIR := .benchmarks
 
-.PHONY: install test lint format bench clean reproduce reproduce-paper quick status report
+.PHONY: install test lint format bench bench-compare clean reproduce reproduce-paper quick \
+	status report regression
 
 # Experiments of `make reproduce` (benchmark/experiments/*.toml); RESULTS is the store and
 # WORKERS the parallel jobs (default: one per core).
@@ -69,6 +70,17 @@ status: $(STAMP)
 
 report: $(STAMP)
 	$(PY) -m benchmark report --results $(RESULTS)
+
+## regression: train the ci experiment into results/regression, check benchmark/thresholds.toml
+regression: $(STAMP)
+	$(PY) -m benchmark regression --no-progress $(if $(WORKERS),--workers $(WORKERS))
+
+## bench-compare: rerun the speed tests and fail if a median is >50% slower than the last
+## saved `make bench` run (a generous margin: these machines are shared and noisy)
+bench-compare: $(STAMP)
+	$(PY) -m pytest tests/benchmarks -p no:xdist --benchmark-only \
+		--benchmark-storage=$(BENCH_DIR) --benchmark-compare \
+		--benchmark-compare-fail=median:50% --benchmark-columns=median,iqr,rounds
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

@@ -2,7 +2,12 @@
 
 Every benchmark that records ``extra_info["env_steps_per_call"]`` gets a row with its median
 call time and env steps per second; ratios are taken between rows of the same run, which is
-what is comparable on a shared, noisy machine.
+what is comparable on a shared, noisy machine. Groups ``replay-store`` / ``replay-sample``
+(``extra_info`` seeds, ``transitions_per_call`` or ``samples_per_call``, ``her_m``) get a
+replay table, group ``update`` (seeds, algo) an update table, and the other benchmarks with
+``extra_info["seeds"]`` (training episodes) the training table; every table prints the cost
+per seed and its ratio to the population of 1 of the same kind, and the update and training
+tables compare with the 150 ms reference per training episode (DESIGN section 9).
 
     python tests/benchmarks/summarise.py .benchmarks/latest.json
 """
@@ -23,9 +28,11 @@ def summarise(path: Path) -> str:
             continue
         median = bench["stats"]["median"]
         rows.append((bench["group"] or "", bench["name"], per_call, median, per_call / median))
-    lines_train = _training_rows(data)
-    if not rows and not lines_train:
+    extra = _training_rows(data) + _replay_rows(data) + _update_rows(data)
+    if not rows and not extra:
         return "no benchmark with extra_info['env_steps_per_call'] or ['seeds'] in " + str(path)
+    if not rows:
+        return "\n".join(extra[1:])
     base = {}
     for group, name, per_call, _, rate in rows:
         if per_call == 1 and "single" in name:
@@ -40,17 +47,20 @@ def summarise(path: Path) -> str:
         ref = base.get(group)
         ratio = f"{rate / ref:.1f}x" if ref else "-"
         lines.append(f"| `{name}` | {per_call} | {median * 1e6:,.0f} µs | {rate:,.0f} | {ratio} |")
-    return "\n".join(lines + lines_train)
+    return "\n".join(lines + extra)
 
 
 REFERENCE_MS = 150.0  # a public HER-PDQN implementation per training episode (DESIGN sec. 9)
+UPDATES_PER_EPISODE = 40  # the paper's M
+REPLAY_GROUPS = ("replay-store", "replay-sample")
+UPDATE_GROUP = "update"
 
 
 def _training_rows(data: dict) -> list[str]:
     rows = []
     for bench in data["benchmarks"]:
         seeds = bench.get("extra_info", {}).get("seeds")
-        if seeds:
+        if seeds and bench["group"] not in (*REPLAY_GROUPS, UPDATE_GROUP):
             rows.append((bench["group"] or "", bench["name"], seeds, bench["stats"]["median"]))
     if not rows:
         return []
@@ -70,6 +80,82 @@ def _training_rows(data: dict) -> list[str]:
         lines.append(
             f"| `{name}` | {seeds} | {median * 1e3:,.0f} ms | {per_seed * 1e3:,.1f} ms | {ratio} "
             f"| {REFERENCE_MS / (per_seed * 1e3):.2f} |"
+        )
+    return lines
+
+
+def _replay_rows(data: dict) -> list[str]:
+    """Replay store / sample: rows per second, cost per seed, per-seed ratio to S=1 (same
+    group and HER m)."""
+    rows = []
+    for bench in data["benchmarks"]:
+        info = bench.get("extra_info", {})
+        if bench["group"] not in REPLAY_GROUPS or not info.get("seeds"):
+            continue
+        kind = "transitions" if "transitions_per_call" in info else "samples"
+        per_call = info.get(f"{kind}_per_call")
+        if per_call is None:
+            continue
+        key = (bench["group"], info.get("her_m"))
+        rows.append((key, bench["name"], info["seeds"], kind, per_call, bench["stats"]["median"]))
+    if not rows:
+        return []
+    single = {key: median for key, _, seeds, _, _, median in rows if seeds == 1}
+    lines = [
+        "",
+        "Replay store (one episode per member, HER future:m) and sample (batch per member) "
+        "(medians; per seed = median / population)",
+        "",
+        "| benchmark | population | HER m | rows per call | median per call | rows/s | per seed "
+        "| per-seed vs population 1 |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+
+    def order(row: tuple) -> tuple:
+        (group, m), _, seeds = row[0], row[1], row[2]
+        return (REPLAY_GROUPS.index(group), -1 if m is None else m, seeds)
+
+    for key, name, seeds, kind, per_call, median in sorted(rows, key=order):
+        per_seed = median / seeds
+        ref = single.get(key)
+        ratio = f"{per_seed / ref:.2f}x" if ref else "-"
+        m = "-" if key[1] is None else key[1]
+        lines.append(
+            f"| `{name}` | {seeds} | {m} | {per_call:,} {kind} | {median * 1e6:,.0f} µs "
+            f"| {per_call / median:,.0f} | {per_seed * 1e6:,.0f} µs | {ratio} |"
+        )
+    return lines
+
+
+def _update_rows(data: dict) -> list[str]:
+    """One gradient step per algorithm and population: cost per seed, per-seed ratio to S=1,
+    and the M = 40 steps of one seed-episode against the 150 ms reference."""
+    rows = []
+    for bench in data["benchmarks"]:
+        info = bench.get("extra_info", {})
+        if bench["group"] == UPDATE_GROUP and info.get("seeds") and info.get("algo"):
+            rows.append((info["algo"], info["seeds"], bench["stats"]["median"]))
+    if not rows:
+        return []
+    single = {algo: median for algo, seeds, median in rows if seeds == 1}
+    m = UPDATES_PER_EPISODE
+    lines = [
+        "",
+        f"Gradient step (sample + train_step, batch 128 per member; medians; per seed = median "
+        f"/ population; {m} steps = the updates of one seed-episode, paper M = {m})",
+        "",
+        f"| algorithm | population | median per step | per seed | per-seed vs population 1 "
+        f"| {m} steps per seed | {REFERENCE_MS:.0f} ms reference / {m} steps per seed |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for algo, seeds, median in sorted(rows):
+        per_seed = median / seeds
+        ref = single.get(algo)
+        ratio = f"{per_seed / ref:.2f}x" if ref else "-"
+        episode_ms = m * per_seed * 1e3
+        lines.append(
+            f"| `{algo}` | {seeds} | {median * 1e3:,.2f} ms | {per_seed * 1e3:,.2f} ms | {ratio} "
+            f"| {episode_ms:,.1f} ms | {REFERENCE_MS / episode_ms:.2f} |"
         )
     return lines
 

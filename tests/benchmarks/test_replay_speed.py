@@ -1,0 +1,170 @@
+"""Replay throughput (``make bench``): storing a finished episode with HER, and sampling.
+
+``replay-store``: one call stores one 100-step episode per member (``S`` members x 1 copy) into
+:class:`algorithms.replay.PopulationReplay` with HER ``future`` and ``m`` relabelled copies per
+real transition, i.e. ``S * 100 * (1 + m)`` rows (``extra_info["transitions_per_call"]``).
+``replay-sample``: one call draws the 128 transitions per member of one gradient step
+(``extra_info["samples_per_call"]``). Both run on a buffer of the paper's capacity (50 000 rows
+per member) that is already full ("warm"), as it is for most of a 200-episode run; the store
+benchmark starts each member's write pointer half an episode before the end of its ring, so
+the timed calls wrap around. The episodes are real: played in the env by an untrained, fully
+exploring P-DQN population (``Trainer.collect``), the way the training loop produces them.
+
+``summarise.py`` prints rows per second, the cost per seed and the per-seed ratio of S=10 to
+S=1 (same group and m), all from one run. ``make test`` runs each body once as a correctness
+test (``--benchmark-disable``).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+
+import algorithms
+from algorithms.base import OffPolicyConfig, member_rngs
+from algorithms.off_policy import REPLAY_STREAM
+from algorithms.replay import EpisodeBatch, HERConfig, PopulationReplay, TransitionBatch
+from benchmark.loop import LoopConfig, Trainer
+
+ENV_ID = "PAMDP/UAVNav-v0"
+MAX_SEEDS = 10
+HORIZON = 100
+CAPACITY = OffPolicyConfig().buffer_size  # the paper's 50 000 per member
+BATCH = OffPolicyConfig().batch_size  # the paper's 128
+POOL_EPISODES = 3
+"""Distinct full-length episodes per member that the timed store calls cycle through."""
+
+
+class Pool:
+    """Full-length (100-step) episodes of ``MAX_SEEDS`` members and the env's goal functions."""
+
+    def __init__(self) -> None:
+        trainer = Trainer(
+            ENV_ID,
+            algorithms.REGISTRY["pdqn"],
+            OffPolicyConfig(her=HERConfig("future", 4)),
+            list(range(MAX_SEEDS)),
+            LoopConfig(episodes=1, updates_per_episode=0, eval_goals=1),
+        )
+        assert trainer.horizon == HORIZON
+        self.compute_reward = trainer.agent.replay.compute_reward
+        self.compute_terminated = trainer.agent.replay.compute_terminated
+        self.obs_dim, self.goal_dim = trainer.d, trainer.g
+        self.param_dim = trainer.actions.num_params
+        # Episode n of member s depends on (seed s, n) alone (member independence), so member
+        # 0 of these batches is exactly what a population of 1 would have played.
+        self.batches: list[EpisodeBatch] = []
+        for episode in range(4 * POOL_EPISODES):
+            batch, _ = trainer.collect(episode)
+            if (batch.length == HORIZON).all():
+                self.batches.append(batch)
+            if len(self.batches) == POOL_EPISODES:
+                break
+        trainer.close()
+        assert len(self.batches) == POOL_EPISODES, "too few full-length exploring episodes"
+
+    def episodes(self, seeds: int) -> list[EpisodeBatch]:
+        """The pool's batches restricted to the first ``seeds`` members."""
+        return [
+            EpisodeBatch._make(np.ascontiguousarray(f[:seeds]) for f in batch)
+            for batch in self.batches
+        ]
+
+    def warm_buffer(self, seeds: int, m: int) -> tuple[PopulationReplay, list[Any]]:
+        """A new, full buffer (HER future:m) and its members' replay generators. Filled by
+        one store call of enough episodes (the pool repeated) to overwrite every row."""
+        buf = PopulationReplay(
+            seeds,
+            CAPACITY,
+            self.obs_dim,
+            self.goal_dim,
+            self.param_dim,
+            HERConfig("future", m),
+            self.compute_reward,
+            self.compute_terminated,
+        )
+        rngs = member_rngs(range(seeds), REPLAY_STREAM)
+        count = -(-CAPACITY // (HORIZON * (1 + m)))
+        pool = self.episodes(seeds)
+        chosen = [pool[i % len(pool)] for i in range(count)]
+        # Every field's episode axis is axis 1 ([S, E, ...]).
+        buf.store(
+            EpisodeBatch._make(np.concatenate(f, axis=1) for f in zip(*chosen, strict=True)), rngs
+        )
+        assert (buf.sizes == CAPACITY).all()
+        return buf, rngs
+
+
+@pytest.fixture(scope="module")
+def pool() -> Iterator[Pool]:
+    # The collecting agent's tiny matmuls: one thread (several threads on a busy machine
+    # spin and wait, which makes them some 10x slower).
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield Pool()
+    finally:
+        torch.set_num_threads(threads)
+
+
+@pytest.mark.parametrize(("seeds", "m"), [(1, 4), (10, 4), (10, 32)])
+def test_store_episode(benchmark: Any, pool: Pool, seeds: int, m: int) -> None:
+    benchmark.group = "replay-store"
+    buf, rngs = pool.warm_buffer(seeds, m)
+    rows = HORIZON * (1 + m)  # per member and call
+    start = CAPACITY - rows // 2
+    buf.ptrs[:] = start  # the first timed call wraps around the end of every ring
+    cycle = itertools.cycle(pool.episodes(seeds))
+    calls = 0
+
+    def setup() -> tuple[tuple[EpisodeBatch], dict[str, Any]]:
+        return (next(cycle),), {}
+
+    def store(batch: EpisodeBatch) -> None:
+        nonlocal calls
+        buf.store(batch, rngs)
+        calls += 1
+
+    benchmark.extra_info.update(seeds=seeds, her_m=m, transitions_per_call=seeds * rows)
+    benchmark.pedantic(store, setup=setup, rounds=20, iterations=1, warmup_rounds=1)
+    assert calls >= 1
+    assert (buf.ptrs == (start + calls * rows) % CAPACITY).all()
+    assert (buf.sizes == CAPACITY).all()
+    # The last call's rows, per step: the real transition, then m relabelled copies whose
+    # reward the env's compute_reward gave (checked on the stored goals).
+    last = (buf.ptrs[:, None] - rows + np.arange(rows)) % CAPACITY
+    relabelled = np.take_along_axis(buf.relabelled, last, axis=1).reshape(seeds, HORIZON, 1 + m)
+    assert not relabelled[..., 0].any() and relabelled[..., 1:].all()
+    rel = relabelled.reshape(seeds, rows)
+    ag, dg = (
+        np.take_along_axis(a, last[..., None], axis=1)[rel]
+        for a in (buf.next_achieved_goal, buf.desired_goal)
+    )
+    info = {"crashed": np.take_along_axis(buf.crashed, last, axis=1)[rel]}
+    reward = np.take_along_axis(buf.reward, last, axis=1)[rel]
+    np.testing.assert_array_equal(reward, pool.compute_reward(ag, dg, info))
+
+
+@pytest.mark.parametrize("seeds", [1, 10])
+def test_sample_batch(benchmark: Any, pool: Pool, seeds: int) -> None:
+    benchmark.group = "replay-sample"
+    buf, rngs = pool.warm_buffer(seeds, 4)
+    benchmark.extra_info.update(seeds=seeds, samples_per_call=seeds * BATCH)
+    batch = benchmark.pedantic(
+        buf.sample, args=(BATCH, rngs), rounds=20, iterations=10, warmup_rounds=1
+    )
+    assert isinstance(batch, TransitionBatch)
+    d, g, p = buf.obs_dim, buf.goal_dim, buf.param_dim
+    assert batch.observation.shape == batch.next_observation.shape == (seeds, BATCH, d)
+    assert batch.desired_goal.shape == (seeds, BATCH, g)
+    assert batch.x.shape == (seeds, BATCH, p)
+    assert batch.k.shape == batch.reward.shape == batch.terminated.shape == (seeds, BATCH)
+    for field in batch:
+        assert np.isfinite(field).all()
+    assert np.isin(batch.terminated, (0.0, 1.0)).all()
+    assert (np.abs(batch.x) <= 1.0).all()

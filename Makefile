@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BENCH_DIR := .benchmarks
 
 .PHONY: install test lint format bench bench-compare clean reproduce reproduce-paper quick \
-	status report regression
+	status report regression artefacts figures tables
 
 # Experiments of `make reproduce` (benchmark/experiments/*.toml); RESULTS is the store and
 # WORKERS the parallel jobs (default: one per core).
@@ -16,6 +16,7 @@ PAPER        := fig3 fig4
 RESULTS      ?= results
 WORKERS      ?=
 RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS))
+FIGURES      ?= paper_figures/output
 
 install: $(STAMP)
 
@@ -49,20 +50,34 @@ bench: $(STAMP)
 		--benchmark-json=$(BENCH_DIR)/latest.json
 	$(PY) tests/benchmarks/summarise.py $(BENCH_DIR)/latest.json
 
-## reproduce: every experiment (resumable: rerun after an interruption)
+## reproduce: every experiment, then figures, tables and results/report.md (resumable:
+## rerun after an interruption and finished jobs are kept)
 reproduce: $(STAMP)
 	$(PY) -m benchmark run $(EXPERIMENTS) $(RUN_FLAGS)
-	$(PY) -m benchmark report --results $(RESULTS)
+	$(MAKE) --no-print-directory artefacts
 
-## reproduce-paper: what the paper's Figs. 3-5 need (fig3, fig4)
+## reproduce-paper: what the paper's Figs. 3-5 need (fig3, fig4), then figures and tables
 reproduce-paper: $(STAMP)
 	$(PY) -m benchmark run $(PAPER) $(RUN_FLAGS)
-	$(PY) -m benchmark report --results $(RESULTS)
+	$(MAKE) --no-print-directory artefacts
 
-## quick: every experiment shrunk (2 seeds x 10 episodes), into results/quick
+## artefacts: reference scores, trajectories, figures, tables and the report from RESULTS
+artefacts: $(STAMP)
+	$(PY) -m benchmark rollouts --results $(RESULTS)
+	$(PY) -m paper_figures all --results $(RESULTS) --out $(FIGURES)
+
+## figures / tables: redraw from RESULTS only (no training)
+figures: $(STAMP)
+	$(PY) -m paper_figures figures --results $(RESULTS) --out $(FIGURES)
+
+tables: $(STAMP)
+	$(PY) -m paper_figures tables --results $(RESULTS)
+
+## quick: every experiment shrunk (2 seeds x 10 episodes) into results/quick, with its
+## figures and tables there (the committed ones are not touched)
 quick: $(STAMP)
 	$(PY) -m benchmark run quick --results $(RESULTS)/quick $(if $(WORKERS),--workers $(WORKERS))
-	$(PY) -m benchmark report --results $(RESULTS)/quick
+	$(MAKE) --no-print-directory artefacts RESULTS=$(RESULTS)/quick FIGURES=$(RESULTS)/quick/figures
 
 ## status: done / running / missing jobs of every experiment
 status: $(STAMP)

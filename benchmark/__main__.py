@@ -20,6 +20,7 @@ import dataclasses
 import math
 import sys
 import typing
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -233,6 +234,49 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_regression(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from benchmark import experiments, regression
+    from benchmark.executors import make_executor
+    from benchmark.runner import run_jobs
+    from benchmark.store import ResultsStore, atomic_write
+
+    thresholds = regression.load_thresholds(args.thresholds)
+    exp = experiments.load(args.experiment).shrunk(args.seeds, args.episodes)
+    labels = {(env, run.label) for run in exp.runs for env in run.envs}
+    unknown = sorted({(t.env, t.label) for t in thresholds} - labels)
+    if unknown:
+        raise ValueError(
+            f"{args.thresholds}: thresholds for runs that {exp.path} does not have: {unknown}; "
+            f"it has {sorted(labels)}"
+        )
+    root = Path(args.results)
+    regression.fresh_folder(root)
+    executor = make_executor("local", args.workers)
+    jobs = exp.jobs()
+    print(
+        f"regression: {exp.name}, {len(jobs)} jobs, {sum(j.seed_episodes for j in jobs)} "
+        f"seed-episodes, {executor.workers} workers, into {root}"
+    )
+    report = run_jobs(jobs, exp.name, ResultsStore(root), executor, not args.no_progress)
+    print(f"{exp.name}: {report.summary()}")
+    rows = regression.check(thresholds, regression.measured_success(root, exp.name))
+    print(regression.format_table(rows))
+    out = Path(args.json) if args.json else root / "regression.json"
+    atomic_write(out, (regression.rows_json(rows, thresholds) + "\n").encode())
+    print(f"wrote {out}")
+    return 0 if all(r.status == "PASS" for r in rows) and not report.failed else 1
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from benchmark.regression import calibrate
+
+    table = calibrate(args.results, args.experiment)
+    print(table.to_string(index=False))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m benchmark",
@@ -262,6 +306,22 @@ def main(argv: list[str] | None = None) -> int:
     )
     ro.add_argument("--results", default="results")
     ro.add_argument("--eval-goals", type=_positive_int, default=100)
+    rg = sub.add_parser(
+        "regression", help="train the ci experiment and check it against the thresholds"
+    )
+    rg.add_argument("--experiment", default="ci")
+    rg.add_argument("--thresholds", default=str(Path(__file__).parent / "thresholds.toml"))
+    rg.add_argument("--results", default="results/regression")
+    rg.add_argument("--json", default=None, help="where to write the table as JSON")
+    rg.add_argument("--workers", type=_positive_int)
+    rg.add_argument("--seeds", type=_positive_int)
+    rg.add_argument("--episodes", type=_positive_int)
+    rg.add_argument("--no-progress", action="store_true")
+    cb = sub.add_parser(
+        "calibrate", help="threshold suggestions from the ci_calibration experiment"
+    )
+    cb.add_argument("--results", default="results/calibration")
+    cb.add_argument("--experiment", default="ci_calibration")
     rp = sub.add_parser("report", help="final evaluation success of every finished run")
     rp.add_argument("--results", default="results")
     t = sub.add_parser("train", help="train one configuration and print its result")
@@ -293,6 +353,8 @@ def main(argv: list[str] | None = None) -> int:
         "status": cmd_status,
         "report": cmd_report,
         "rollouts": cmd_rollouts,
+        "regression": cmd_regression,
+        "calibrate": cmd_calibrate,
     }
     try:
         return commands[args.command](args)

@@ -182,18 +182,25 @@ def _first_policy(root: Path, experiment: str, env_id: str, label: str) -> Path 
 
 def write_trajectories(root: Path) -> list[Path]:
     written = []
-    fig5 = _first_policy(root, "fig3", "PAMDP/UAVNav-v0", "HER-PDQN")
+    fig5 = _first_policy(root, "fig3", "PAMDP/UAVNav-v0", "HER-PDQN") or _first_policy(
+        root, "quick", "PAMDP/UAVNav-v0", "fig3/HER-PDQN"
+    )
     if fig5 is not None:
         traj = greedy_trajectory(fig5, 0, FIG5_GOAL)
         written.append(_write_json(root, "fig5", traj))
-    for folder in sorted((root / "runs" / "obstacles").glob("*/*")):
+    obstacles = root / "runs" / "obstacles"
+    if not obstacles.exists():  # the quick experiment's obstacle runs
+        obstacles = root / "runs" / "quick"
+    for folder in sorted(obstacles.glob("*/*")):
         config_files = sorted(folder.glob("*/config.json"))
         if not config_files:
             continue
         config = json.loads(config_files[0].read_text())
-        if config["algo"] == "random":
+        if config["algo"] == "random" or config["env"] == "PAMDP/UAVNav-v0":
             continue
-        policy = _first_policy(root, "obstacles", config["env"], config["label"])
+        if obstacles.name == "quick" and not config["label"].startswith("obstacles/"):
+            continue
+        policy = _first_policy(root, obstacles.name, config["env"], config["label"])
         if policy is None:
             continue
         traj = greedy_trajectory(policy, 0)

@@ -1,0 +1,60 @@
+"""``python -m paper_figures figures|tables|report|all [--results results] [--out DIR]``
+
+- ``figures``: every figure the results allow, PNG + PDF, into ``--out``
+  (default ``paper_figures/output``), with ``figures.json`` (names, captions, skipped ones);
+- ``tables``: ``<results>/tables/summary.{md,csv,tex}`` and ``claims.{md,csv}``;
+- ``report``: the tables and ``<results>/report.md`` (embedding the figures in ``--out``);
+- ``all``: figures, then tables and report.
+
+Exit status 2 (with a message) if the results root is missing or holds no finished job.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from paper_figures.load import ResultsError, load_results
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m paper_figures", description="Figures, tables and report from results/."
+    )
+    parser.add_argument("command", choices=["figures", "tables", "report", "all"])
+    parser.add_argument("--results", default="results", help="results root (default: results)")
+    parser.add_argument(
+        "--out",
+        default="paper_figures/output",
+        help="figure folder (default: paper_figures/output)",
+    )
+    args = parser.parse_args(argv)
+    try:
+        results = load_results(args.results)
+    except ResultsError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    for warning in results.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    out = Path(args.out)
+    if args.command in ("figures", "all"):
+        from paper_figures.figures import build_figures
+
+        log = build_figures(results, out)
+        print(f"figures: {len(log.made)} written to {out}, {len(log.skipped)} skipped")
+    if args.command == "tables":
+        from paper_figures.tables import write_tables
+
+        for path in write_tables(results):
+            print(f"wrote {path}")
+    if args.command in ("report", "all"):
+        from paper_figures.report import build_report
+
+        path = build_report(results, out)
+        print(f"wrote {results.root / 'tables'}/summary.* claims.* and {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,226 @@
+"""Per-run numbers shared by the figures, tables and claims, computed with
+:mod:`paper_figures.stats` from the frames of :mod:`paper_figures.load`.
+
+Conventions (used everywhere):
+
+- a seed's *final score* is its last evaluation's success rate (``final_success``);
+- *diverged* seeds (eval ``diverged`` flag or manifest) are excluded from every mean, std,
+  curve and bootstrap, and counted separately;
+- ``std`` is the population standard deviation (``ddof=0``, :func:`stats.mean_std`);
+- every bootstrap uses a fresh ``np.random.default_rng(BOOTSTRAP_SEED)`` (seed 0) and
+  :data:`REPS` resamples, so a number does not depend on what else was computed before it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from paper_figures import stats
+from paper_figures.load import KEYS, View, reference
+from paper_figures.style import label_key
+
+BOOTSTRAP_SEED = 0
+REPS = 2000
+CONFIDENCE = 0.95
+THRESHOLD = 0.9
+"""Success rate of "episodes until 90 % success"."""
+SMOOTH_WINDOW = 10
+"""Trailing moving-average window (episodes) of the plotted training returns."""
+
+
+def rng() -> np.random.Generator:
+    """The bootstrap generator: ``np.random.default_rng(BOOTSTRAP_SEED)``, fresh per call."""
+    return np.random.default_rng(BOOTSTRAP_SEED)
+
+
+def run_rows(df: pd.DataFrame, env: str, label: str) -> pd.DataFrame:
+    return df[(df["env"] == env) & (df["label"] == label)]
+
+
+def alive_seeds(seeds: pd.DataFrame) -> pd.DataFrame:
+    """Seed rows that did not diverge."""
+    return seeds[~seeds["diverged"].astype(bool)]
+
+
+def _mean_std_by(df: pd.DataFrame, by: str, column: str) -> pd.DataFrame:
+    rows = []
+    for key, group in df.groupby(by, sort=True):
+        values = group[column].to_numpy(dtype=np.float64)
+        values = values[np.isfinite(values)]
+        if values.size == 0:
+            continue
+        mean, std = stats.mean_std(values)
+        rows.append({by: key, "mean": mean, "std": std, "n": int(values.size)})
+    return pd.DataFrame(rows, columns=[by, "mean", "std", "n"])
+
+
+def eval_curve(view: View, env: str, label: str, column: str = "success_rate") -> pd.DataFrame:
+    """``episode, mean, std, n`` of eval ``column`` over the run's non-diverged seeds."""
+    ev = run_rows(view.eval, env, label)
+    ok = alive_seeds(run_rows(view.seeds, env, label))["seed"]
+    return _mean_std_by(ev[ev["seed"].isin(ok)], "episode", column)
+
+
+def train_curve(view: View, env: str, label: str, window: int = SMOOTH_WINDOW) -> pd.DataFrame:
+    """``episode, mean, std, n`` of the training return, each seed first smoothed with a
+    trailing moving average over ``window`` episodes (fewer at the start)."""
+    tr = run_rows(view.train, env, label)
+    ok = alive_seeds(run_rows(view.seeds, env, label))["seed"]
+    tr = tr[tr["seed"].isin(ok)].sort_values(["seed", "episode"])
+    smooth = tr.groupby("seed")["return"].transform(
+        lambda s: s.rolling(window, min_periods=1).mean()
+    )
+    return _mean_std_by(tr.assign(smooth=smooth), "episode", "smooth")
+
+
+@dataclass(frozen=True)
+class RunStats:
+    experiment: str
+    env: str
+    label: str
+    display: str
+    episodes: int
+    seeds: int
+    diverged: int
+    final_mean: float
+    final_std: float
+    iqm: float
+    iqm_low: float
+    iqm_high: float
+    mean_low: float
+    mean_high: float
+    episodes_to_90: float
+    final_train_return: float
+    final_mean_steps: float
+    scripted_steps: float
+    steps_ratio: float
+    wall_per_seed: float
+
+
+def run_stats(view: View, env: str, label: str, refs: pd.DataFrame | None) -> RunStats:
+    """The summary numbers of one run (see the module docstring for the conventions)."""
+    seeds = run_rows(view.seeds, env, label)
+    runs = run_rows(view.runs, env, label)
+    ok = alive_seeds(seeds)
+    nan = float("nan")
+    final = ok["final_success"].to_numpy(dtype=np.float64)
+    if final.size:
+        mean, std = stats.mean_std(final)
+        iqm, lo, hi = stats.stratified_bootstrap_ci_named(final[:, None], "iqm", rng(), REPS)
+        _, mlo, mhi = stats.stratified_bootstrap_ci_named(final[:, None], "mean", rng(), REPS)
+        curve = eval_curve(view, env, label)
+        to90 = stats.episodes_to_threshold(curve["episode"], curve["mean"], THRESHOLD)
+        ret = float(ok["final_train_return"].mean())
+    else:
+        mean = std = iqm = lo = hi = mlo = mhi = to90 = ret = nan
+    steps = ok["final_mean_steps"].to_numpy(dtype=np.float64)
+    steps = steps[np.isfinite(steps)]
+    mean_steps = float(steps.mean()) if steps.size else nan
+    scripted = reference(refs, env, "scripted", "mean_steps")
+    ratio = mean_steps / scripted if math.isfinite(scripted) and scripted > 0 else nan
+    wall = (runs["wall_s"] / runs["n_seeds"].clip(lower=1)).to_numpy(dtype=np.float64)
+    wall = wall[np.isfinite(wall)]
+    return RunStats(
+        experiment=str(runs["experiment"].iloc[0]),
+        env=env,
+        label=label,
+        display=str(runs["display"].iloc[0]),
+        episodes=int(seeds["final_episode"].max()) if len(seeds) else -1,
+        seeds=len(seeds),
+        diverged=int(seeds["diverged"].astype(bool).sum()),
+        final_mean=mean,
+        final_std=std,
+        iqm=iqm,
+        iqm_low=lo,
+        iqm_high=hi,
+        mean_low=mlo,
+        mean_high=mhi,
+        episodes_to_90=to90,
+        final_train_return=ret,
+        final_mean_steps=mean_steps,
+        scripted_steps=scripted,
+        steps_ratio=ratio,
+        wall_per_seed=float(wall.mean()) if wall.size else nan,
+    )
+
+
+def all_run_stats(view: View, refs: pd.DataFrame | None) -> list[RunStats]:
+    """:func:`run_stats` of every run of ``view``, by env then label order."""
+    return [run_stats(view, env, label, refs) for env in view.envs() for label in view.labels(env)]
+
+
+def find_run(view: View, display: str, env: str | None = None) -> tuple[str, str] | None:
+    """``(env, label)`` of the run shown as ``display`` (first env if ``env`` is None)."""
+    runs = view.runs if env is None else view.runs[view.runs["env"] == env]
+    hits = runs[runs["display"] == display].sort_values(KEYS)
+    if hits.empty:
+        return None
+    return str(hits["env"].iloc[0]), str(hits["label"].iloc[0])
+
+
+@dataclass(frozen=True)
+class ScoreSet:
+    """Score matrices ``[runs, tasks]`` per algorithm (display name) of one experiment."""
+
+    envs: list[str]
+    matrices: dict[str, np.ndarray]
+    normalised: bool
+    notes: list[str]
+
+
+def score_matrices(view: View, refs: pd.DataFrame | None) -> ScoreSet:
+    """Final scores of every run of ``view`` that covers all of its envs, as ``[seeds, envs]``
+    matrices: normalised to random = 0, scripted = 1 with ``references.csv`` when it has both
+    baselines for every env (with distinct success rates), raw success rates otherwise.
+    Diverged seeds are dropped; if that leaves unequal seed counts across envs, each env keeps
+    its lowest-numbered seeds up to the smallest count (noted)."""
+    envs = view.envs()
+    notes: list[str] = []
+    lows = [reference(refs, e, "random", "success_rate") for e in envs]
+    highs = [reference(refs, e, "scripted", "success_rate") for e in envs]
+    usable = all(
+        math.isfinite(a) and math.isfinite(b) and a != b for a, b in zip(lows, highs, strict=True)
+    )
+    if not usable:
+        why = "references.csv missing" if refs is None else "references incomplete for these envs"
+        notes.append(f"raw success rates ({why}; no normalisation)")
+    matrices: dict[str, np.ndarray] = {}
+    for display in displays(view):
+        runs = view.runs[view.runs["display"] == display]
+        if set(runs["env"]) != set(envs):
+            notes.append(f"{display} left out (not run on every env)")
+            continue
+        columns = []
+        for env in envs:
+            seeds = view.seeds[(view.seeds["display"] == display) & (view.seeds["env"] == env)]
+            ok = alive_seeds(seeds).sort_values("seed")
+            columns.append(ok["final_success"].to_numpy(dtype=np.float64))
+            if len(ok) < len(seeds):
+                notes.append(
+                    f"{display} on {env}: {len(seeds) - len(ok)} diverged seed(s) excluded"
+                )
+        n = min(len(c) for c in columns)
+        if n == 0:
+            notes.append(f"{display} left out (every seed diverged on some env)")
+            continue
+        if any(len(c) != n for c in columns):
+            notes.append(f"{display}: {n} seeds per env used (unequal counts after exclusions)")
+        matrix = np.stack([c[:n] for c in columns], axis=1)
+        if usable:
+            matrix = stats.normalise(matrix, np.array(lows), np.array(highs))
+        matrices[display] = matrix
+    return ScoreSet(envs=envs, matrices=matrices, normalised=usable, notes=notes)
+
+
+def displays(view: View) -> list[str]:
+    pairs = view.runs[["display", "label"]].drop_duplicates()
+    order = sorted(pairs.itertuples(index=False), key=lambda p: label_key(p.label))
+    out: list[str] = []
+    for p in order:
+        if p.display not in out:
+            out.append(p.display)
+    return out

@@ -1,0 +1,169 @@
+"""``<results>/report.md``: provenance (manifest summary), the figures of the output folder
+(with their captions from ``figures.json``), and the summary and claims tables.
+
+The figures are linked by paths relative to the report, so the report renders wherever the
+results root and the figure folder sit relative to each other. The tables are (re)written
+into ``<results>/tables`` first, so the report always shows the tables of the same data.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pandas as pd
+
+from paper_figures.load import Results, experiments
+from paper_figures.tables import (
+    SUMMARY_HEADER,
+    SUMMARY_NOTES,
+    claims,
+    env_name,
+    fmt,
+    markdown_table,
+    summary_display_rows,
+    summary_stats,
+    write_tables,
+)
+
+FIGURE_ORDER = ("fig3", "fig4", "fig5", "curves_", "aggregate_", "trajectories_")
+
+
+def _distinct(values: pd.Series) -> str:
+    items = sorted({str(v) for v in values if str(v) not in ("", "None", "nan")})
+    return ", ".join(items) if items else "n/a"
+
+
+def _packages(runs: pd.DataFrame) -> list[str]:
+    versions: dict[str, set[str]] = {}
+    for text in runs["packages"]:
+        for name, version in json.loads(text).items():
+            versions.setdefault(name, set()).add(str(version))
+    return [f"{name} {' / '.join(sorted(v))}" for name, v in sorted(versions.items())]
+
+
+def provenance(results: Results) -> str:
+    runs = results.runs
+    commits = sorted(
+        {
+            f"{c[:12]}{' (dirty)' if d else ''}"
+            for c, d in zip(runs["commit"], runs["dirty"], strict=True)
+            if c
+        }
+    )
+    refs = "reference/references.csv"
+    if results.references is None:
+        refs = "absent (raw success rates, no steps ratio)"
+    lines = [
+        "## Provenance",
+        "",
+        f"- finished jobs: {len(runs)} in {len(experiments(results))} experiment(s)",
+        f"- git commit: {', '.join(commits) if commits else 'n/a'}",
+        f"- host: {_distinct(runs['host'])}; CPU count: {_distinct(runs['cpu_count'])}; "
+        f"torch threads: {_distinct(runs['torch_threads'])}",
+        f"- packages: {'; '.join(_packages(runs)) or 'n/a'}",
+        f"- references: {refs}",
+        "",
+    ]
+    header = [
+        "experiment",
+        "envs",
+        "runs",
+        "jobs",
+        "seeds",
+        "copied jobs",
+        "wall time (s)",
+        "started",
+        "ended",
+    ]
+    rows = []
+    for experiment in experiments(results):
+        r = runs[runs["experiment"] == experiment]
+        trained = r[r["copied_from"] == ""]
+        rows.append(
+            [
+                experiment,
+                ", ".join(env_name(e) for e in sorted(r["env"].unique())),
+                str(r[["env", "label"]].drop_duplicates().shape[0]),
+                str(len(r)),
+                str(int(r["n_seeds"].sum())),
+                str(len(r) - len(trained)),
+                fmt(float(trained["wall_s"].sum()), 1),
+                min(r["started"]) if len(r) else "",
+                max(r["ended"]) if len(r) else "",
+            ]
+        )
+    lines.append(markdown_table(header, rows))
+    lines.append(
+        "Wall time: sum of the manifests' wall_s (population wall time) of the jobs trained for "
+        "the experiment; jobs copied from an identical finished job are not counted again."
+    )
+    if results.warnings:
+        lines += ["", "Warnings:", *(f"- {w}" for w in results.warnings)]
+    return "\n".join(lines) + "\n"
+
+
+def _figure_rank(name: str) -> tuple[int, str]:
+    for i, prefix in enumerate(FIGURE_ORDER):
+        if name == prefix or (prefix.endswith("_") and name.startswith(prefix)):
+            return i, name
+    return len(FIGURE_ORDER), name
+
+
+def figures_section(figures_dir: Path, report_path: Path) -> str:
+    index = figures_dir / "figures.json"
+    lines = ["## Figures", ""]
+    if not index.is_file():
+        lines.append(f"No figures in {figures_dir} (run `python -m paper_figures figures` first).")
+        return "\n".join(lines) + "\n"
+    log = json.loads(index.read_text())
+    rel = Path(os.path.relpath(figures_dir.resolve(), report_path.parent.resolve()))
+    for item in sorted(log.get("figures", []), key=lambda f: _figure_rank(f["name"])):
+        png = next((f for f in item["files"] if f.endswith(".png")), None)
+        pdf = next((f for f in item["files"] if f.endswith(".pdf")), None)
+        if png is None or not (figures_dir / png).is_file():
+            continue
+        lines.append(f"### {item['name']}")
+        lines.append("")
+        lines.append(f"![{item['name']}]({(rel / png).as_posix()})")
+        lines.append("")
+        caption = item.get("caption", "")
+        if pdf:
+            caption += f" ([PDF]({(rel / pdf).as_posix()}))"
+        lines += [caption, ""]
+    skipped = sorted(log.get("skipped", []), key=lambda f: _figure_rank(f["name"]))
+    if skipped:
+        lines.append("Skipped figures:")
+        lines += [f"- {s['name']}: {s['reason']}" for s in skipped]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def build_report(results: Results, figures_dir: Path, path: Path | None = None) -> Path:
+    """Write the tables and ``report.md`` (default ``<results>/report.md``)."""
+    path = Path(path) if path is not None else results.root / "report.md"
+    write_tables(results)
+    claim_rows = [c.row() for c in claims(results)]
+    parts = [
+        "# PAMDP-Bench: reproduction report",
+        "",
+        "HER-PDQN vs P-DQN on the sparse-reward hybrid-action UAV navigation task (paper "
+        "Figs. 3-5) and the benchmark's extra experiments, generated by "
+        "`python -m paper_figures report` from the results store alone.",
+        "",
+        provenance(results),
+        figures_section(Path(figures_dir), path),
+        "## Summary",
+        "",
+        markdown_table(SUMMARY_HEADER, summary_display_rows(summary_stats(results))),
+        SUMMARY_NOTES,
+        "",
+        "## Claims",
+        "",
+        markdown_table(["#", "claim", "paper", "rule", "measured", "verdict"], claim_rows),
+    ]
+    text = "\n".join(parts).rstrip("\n") + "\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(text.encode("utf-8"))
+    return path

@@ -1,0 +1,203 @@
+"""One style for every figure: two-column paper sizes, the Okabe-Ito palette (colour-blind
+safe), a fixed colour and line style per algorithm name, and deterministic file output.
+
+Nothing here touches the global matplotlib state: figures are drawn inside
+``matplotlib.rc_context(RC)`` (see :func:`figure`) on ``matplotlib.figure.Figure`` objects
+with the Agg canvas, so no display and no ``pyplot`` are needed.
+
+Deterministic output: ``svg.hashsalt`` is fixed, PDFs carry no ``CreationDate``, PNGs no
+``Software`` entry (and matplotlib writes no time into PNGs), the resolution is the fixed
+:data:`DPI`, and figures are never saved with ``bbox_inches="tight"``, so a PNG is exactly
+``round(width * DPI) x round(height * DPI)`` pixels.
+"""
+
+from __future__ import annotations
+
+import re
+import zlib
+from collections.abc import Iterable
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # never a display; a no-op if a backend is already in use
+
+from matplotlib.figure import Figure
+
+SINGLE_COLUMN = 3.5
+"""Width (in) of a figure spanning one column of a two-column paper."""
+DOUBLE_COLUMN = 7.1
+"""Width (in) of a figure spanning both columns."""
+DPI = 300
+"""Resolution of every PNG (pixels per inch)."""
+
+OKABE_ITO: dict[str, str] = {
+    "black": "#000000",
+    "orange": "#E69F00",
+    "sky_blue": "#56B4E9",
+    "bluish_green": "#009E73",
+    "yellow": "#F0E442",
+    "blue": "#0072B2",
+    "vermillion": "#D55E00",
+    "reddish_purple": "#CC79A7",
+}
+GREY = "#999999"  # the neutral grey usually added to the Okabe-Ito set
+
+# Fixed colour per algorithm name (the last path component of a run label).
+ALGO_COLOURS: dict[str, str] = {
+    "HER-PDQN": OKABE_ITO["blue"],
+    "P-DQN": OKABE_ITO["vermillion"],
+    "P-DQN 1000": OKABE_ITO["vermillion"],
+    "HER-MP-DQN": OKABE_ITO["bluish_green"],
+    "MP-DQN": OKABE_ITO["orange"],
+    "HER-DQN (discretised)": OKABE_ITO["reddish_purple"],
+    "DQN (discretised)": OKABE_ITO["sky_blue"],
+    "HER-PA-DDPG": OKABE_ITO["black"],
+    "PA-DDPG": OKABE_ITO["yellow"],
+    "Random": GREY,
+    # Fig. 4: HER-PDQN with m relabelled goals (m = 4 is the paper's HER-PDQN)
+    "HER-PDQN m=2": OKABE_ITO["vermillion"],
+    "HER-PDQN m=4": OKABE_ITO["blue"],
+    "HER-PDQN m=8": OKABE_ITO["bluish_green"],
+    "HER-PDQN m=32": OKABE_ITO["reddish_purple"],
+}
+ALGO_ORDER: tuple[str, ...] = (
+    "HER-PDQN",
+    "P-DQN",
+    "HER-MP-DQN",
+    "MP-DQN",
+    "HER-DQN (discretised)",
+    "DQN (discretised)",
+    "HER-PA-DDPG",
+    "PA-DDPG",
+    "Random",
+)
+"""Order of algorithms in legends and tables; names extending one (``"HER-PDQN m=2"``,
+``"P-DQN 1000"``) sort right after it, unknown names last (natural order)."""
+
+# Fig. 5 colours, as in the paper: blue trajectory, green heading arrows, a yellow(ish) turn.
+TRAJECTORY = OKABE_ITO["blue"]
+HEADING = OKABE_ITO["bluish_green"]
+TURN = OKABE_ITO["orange"]
+GOAL = OKABE_ITO["vermillion"]
+OBSTACLE = "#BBBBBB"
+
+RC: dict[str, object] = {
+    "font.family": "DejaVu Sans",
+    "font.size": 8,
+    "axes.titlesize": 8,
+    "axes.labelsize": 8,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "legend.fontsize": 7,
+    "legend.frameon": False,
+    "lines.linewidth": 1.2,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.5,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "figure.dpi": DPI,
+    "savefig.dpi": DPI,
+    "pdf.fonttype": 42,  # TrueType fonts in PDFs (journals reject Type 3)
+    "svg.hashsalt": "pamdp-bench",
+    "svg.fonttype": "none",
+    "path.simplify": False,
+}
+
+SAVE_METADATA: dict[str, dict[str, None]] = {
+    "png": {"Software": None},
+    "pdf": {"CreationDate": None, "ModDate": None},
+    "svg": {"Date": None},
+}
+
+# Axis labels (with units)
+TRAIN_EPISODE = "training episode"
+RETURN = "return per episode"
+EVAL_SUCCESS = "evaluation success rate"
+POSITION_X = "x (m)"
+POSITION_Y = "y (m)"
+
+_FALLBACK = (
+    OKABE_ITO["blue"],
+    OKABE_ITO["vermillion"],
+    OKABE_ITO["bluish_green"],
+    OKABE_ITO["orange"],
+    OKABE_ITO["reddish_purple"],
+    OKABE_ITO["sky_blue"],
+    OKABE_ITO["black"],
+    OKABE_ITO["yellow"],
+)
+
+
+def algo_name(label: str) -> str:
+    """The paper's name of a run: the last path component of its label
+    (``"fig3/HER-PDQN"`` -> ``"HER-PDQN"``)."""
+    return label.rsplit("/", 1)[-1]
+
+
+def colour(name: str) -> str:
+    """Fixed colour of an algorithm name (a label's last component is used). Unknown names
+    get a palette colour from a CRC32 of the name, so it never depends on what else is
+    plotted."""
+    name = algo_name(name)
+    if name in ALGO_COLOURS:
+        return ALGO_COLOURS[name]
+    return _FALLBACK[zlib.crc32(name.encode()) % len(_FALLBACK)]
+
+
+def linestyle(name: str) -> str:
+    """Solid for HER variants (and the m-sweep), dotted for Random, dashed otherwise."""
+    name = algo_name(name)
+    if name == "Random":
+        return ":"
+    if name.startswith("HER"):
+        return "-"
+    return "--"
+
+
+def natural_key(text: str) -> tuple[tuple[int, int, str], ...]:
+    """Sort key ordering embedded numbers numerically (``m=2 < m=4 < m=32``)."""
+    parts = re.split(r"(\d+)", text)
+    return tuple((1, int(p), "") if p.isdigit() else (0, 0, p) for p in parts if p != "")
+
+
+def label_key(label: str) -> tuple:
+    """Sort key of a run label: :data:`ALGO_ORDER` of its algorithm name (or of the longest
+    name it extends), then natural order of the name and of the full label."""
+    name = algo_name(label)
+    rank = len(ALGO_ORDER)
+    for i, known in enumerate(ALGO_ORDER):
+        if name == known or name.startswith(known + " "):
+            rank = i
+            break
+    return (rank, natural_key(name), natural_key(label))
+
+
+def sort_labels(labels: Iterable[str]) -> list[str]:
+    """Unique labels in :func:`label_key` order."""
+    return sorted(set(labels), key=label_key)
+
+
+def figure(width: float, height: float) -> Figure:
+    """A new constrained-layout figure of ``width x height`` inches at :data:`DPI`. Draw and
+    save it inside ``matplotlib.rc_context(RC)``."""
+    return Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+
+
+def save(
+    fig: Figure, out_dir: Path, name: str, formats: tuple[str, ...] = ("png", "pdf")
+) -> list[Path]:
+    """Write ``fig`` as ``out_dir/name.<fmt>`` for each format, deterministically."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fmt in formats:
+        path = out_dir / f"{name}.{fmt}"
+        fig.savefig(path, format=fmt, dpi=DPI, metadata=SAVE_METADATA.get(fmt))
+        paths.append(path)
+    return paths
+
+
+def png_size(width: float, height: float) -> tuple[int, int]:
+    """``(rows, columns)`` of the PNG of a ``width x height`` inch figure."""
+    return round(height * DPI), round(width * DPI)

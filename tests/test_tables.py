@@ -1,0 +1,395 @@
+"""Summary and claims tables on synthetic results stores with hand-computable values."""
+
+from __future__ import annotations
+
+import csv
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from paper_figures.__main__ import main
+from paper_figures.load import ResultsError, load_results
+from paper_figures.synthetic import make_trajectory, paper_like_store, write_job, write_trajectory
+from paper_figures.tables import (
+    NOT_REPRODUCED,
+    REPRODUCED,
+    claims,
+    one_turn_then_straight,
+    turn_phases,
+    turning,
+    write_tables,
+)
+
+ENV = "PAMDP/UAVNav-v0"
+SEEDS = (0, 1, 2)
+
+
+@pytest.fixture
+def store(tmp_path: Path) -> Path:
+    return paper_like_store(tmp_path / "results", SEEDS)
+
+
+def summary_rows(root: Path) -> dict[tuple[str, str, str], dict[str, str]]:
+    write_tables(load_results(root))
+    with open(root / "tables" / "summary.csv", newline="") as f:
+        return {(r["experiment"], r["env"], r["run"]): r for r in csv.DictReader(f)}
+
+
+def verdicts(root: Path) -> dict[str, str]:
+    return {c.id: c.verdict for c in claims(load_results(root))}
+
+
+# ----------------------------------------------------------------------------- summary
+def test_summary_values_equal_hand_computed(store: Path) -> None:
+    rows = summary_rows(store)
+    her = rows[("fig3", "UAVNav-v0", "HER-PDQN")]
+    finals = np.array([1.0, 0.95, 0.90])  # min(1, 20/20) - 0.05 * seed
+    assert her["seeds"] == "3" and her["diverged"] == "0" and her["episodes"] == "20"
+    assert float(her["final_success_mean"]) == pytest.approx(finals.mean(), abs=5e-5)
+    assert float(her["final_success_std"]) == pytest.approx(finals.std(ddof=0), abs=5e-5)
+    assert her["final_success_std"] == "0.0408"  # population std, not ddof=1 (0.0500)
+    # 3 scores: the IQM trims nothing, so it is the mean; the CI lies within [min, max]
+    assert float(her["final_success_iqm"]) == pytest.approx(0.95, abs=5e-5)
+    assert 0.9 <= float(her["iqm_ci_low"]) <= 0.95 <= float(her["iqm_ci_high"]) <= 1.0
+    # mean curve: episode 10 -> (0.5 + 0.45 + 0.40) / 3 = 0.45, episode 20 -> 0.95 >= 0.9
+    assert her["episodes_to_90"] == "20"
+    # training return min(-10, -100 + 4 e); last 10 episodes e = 10..19 -> mean -42
+    assert her["final_train_return"] == "-42.00"
+    # eval mean steps 30 + seed -> 31; scripted 25 -> ratio 1.24
+    assert her["final_mean_steps"] == "31.00"
+    assert her["scripted_mean_steps"] == "25.00"
+    assert her["steps_ratio"] == "1.240"
+    assert her["wall_s_per_seed"] == "10.00"  # 30 s / 3 seeds
+
+    pdqn = rows[("fig3", "UAVNav-v0", "P-DQN")]
+    assert float(pdqn["final_success_mean"]) == pytest.approx(0.01, abs=5e-5)
+    assert pdqn["episodes_to_90"] == "not reached"
+    assert pdqn["final_mean_steps"] == "" and pdqn["steps_ratio"] == ""  # never reached goal
+    assert rows[("fig3", "UAVNav-v0", "P-DQN 1000")]["episodes"] == "100"
+    assert rows[("fig4", "UAVNav-v0", "HER-PDQN m=4")]["episodes_to_90"] == "10"
+    assert rows[("fig4", "UAVNav-v0", "HER-PDQN m=2")]["episodes_to_90"] == "not reached"
+    # rows sorted: experiment, env, then label order (m=2 < m=4 < m=8 < m=32)
+    keys = list(rows)
+    assert keys == sorted(keys, key=lambda k: (k[0], k[1])) and len(keys) == 13
+    fig4 = [k[2] for k in keys if k[0] == "fig4"]
+    assert fig4 == ["HER-PDQN m=2", "HER-PDQN m=4", "HER-PDQN m=8", "HER-PDQN m=32"]
+
+    md = (store / "tables" / "summary.md").read_text()
+    assert "| fig3 | UAVNav-v0 | HER-PDQN | 20 | 3 | 0 | 0.950 ± 0.041 |" in md
+    assert "31.0 (1.24×)" in md
+    tex = (store / "tables" / "summary.tex").read_text()
+    assert r"0.950 $\pm$ 0.041" in tex and r"\begin{tabular}" in tex
+
+
+def test_seed_groups_concatenate_and_diverged_seeds_are_counted_not_averaged(
+    tmp_path: Path,
+) -> None:
+    root = tmp_path / "r"
+    write_job(root, "fig3", ENV, "P-DQN 1000", [0, 1], success=lambda s, e: 0.1 * (s + 1), her=None)
+    write_job(root, "fig3", ENV, "P-DQN 1000", [2, 3], success=lambda s, e: 0.1 * (s + 1), her=None)
+    write_job(
+        root,
+        "fig3",
+        ENV,
+        "HER-PDQN",
+        [0, 1, 2],
+        success=lambda s, e: 0.0 if s == 2 else 0.8,
+        diverged=[2],
+    )
+    rows = summary_rows(root)
+    long = rows[("fig3", "UAVNav-v0", "P-DQN 1000")]
+    assert long["seeds"] == "4"
+    assert float(long["final_success_mean"]) == pytest.approx(0.25, abs=5e-5)  # .1 .2 .3 .4
+    assert float(long["final_success_std"]) == pytest.approx(np.std([0.1, 0.2, 0.3, 0.4]), abs=5e-5)
+    her = rows[("fig3", "UAVNav-v0", "HER-PDQN")]
+    assert her["seeds"] == "3" and her["diverged"] == "1"
+    assert float(her["final_success_mean"]) == pytest.approx(0.8, abs=5e-5)  # seed 2 left out
+    assert float(her["final_success_std"]) == 0.0
+
+
+def test_unfinished_jobs_are_ignored_and_duplicate_seeds_keep_the_later_job(tmp_path: Path) -> None:
+    root = tmp_path / "r"
+    write_job(root, "fig3", ENV, "P-DQN", [0, 1], success=lambda s, e: 0.5, her=None)
+    write_job(root, "fig3", ENV, "P-DQN", [5], success=lambda s, e: 1.0, her=None, done=False)
+    # same run and seeds, another config (episodes) and a later end: it wins for seeds 0, 1
+    write_job(
+        root,
+        "fig3",
+        ENV,
+        "P-DQN",
+        [0, 1],
+        success=lambda s, e: 0.7,
+        her=None,
+        episodes=30,
+        ended="2026-02-01T00:00:00+00:00",
+    )
+    results = load_results(root)
+    assert len(results.warnings) == 2 and "ignoring" in results.warnings[0]
+    rows = summary_rows(root)
+    row = rows[("fig3", "UAVNav-v0", "P-DQN")]
+    assert row["seeds"] == "2" and row["episodes"] == "30"
+    assert float(row["final_success_mean"]) == pytest.approx(0.7, abs=5e-5)
+
+
+def test_missing_references_leave_the_ratio_empty(store: Path) -> None:
+    (store / "reference" / "references.csv").unlink()
+    row = summary_rows(store)[("fig3", "UAVNav-v0", "HER-PDQN")]
+    assert row["final_mean_steps"] == "31.00"
+    assert row["scripted_mean_steps"] == "" and row["steps_ratio"] == ""
+
+
+def test_tables_are_byte_identical_across_runs_and_locations(store: Path, tmp_path: Path) -> None:
+    names = ["summary.md", "summary.csv", "summary.tex", "claims.md", "claims.csv"]
+    write_tables(load_results(store))
+    first = {n: (store / "tables" / n).read_bytes() for n in names}
+    write_tables(load_results(store))
+    assert {n: (store / "tables" / n).read_bytes() for n in names} == first
+    copy = tmp_path / "elsewhere"
+    shutil.copytree(store / "runs", copy / "runs")
+    shutil.copytree(store / "reference", copy / "reference")
+    shutil.copytree(store / "trajectories", copy / "trajectories")
+    write_tables(load_results(copy))
+    assert {n: (copy / "tables" / n).read_bytes() for n in names} == first
+    assert all(first[n].endswith(b"\n") and not first[n].endswith(b"\n\n") for n in names)
+
+
+# ------------------------------------------------------------------------------ claims
+def test_claims_reproduced_on_the_paper_like_store(store: Path) -> None:
+    assert verdicts(store) == {
+        "1": REPRODUCED,
+        "1b": REPRODUCED,
+        "2": REPRODUCED,
+        "3": REPRODUCED,
+        "4": REPRODUCED,
+    }
+    write_tables(load_results(store))
+    text = (store / "tables" / "claims.md").read_text()
+    assert "reproduced if P-DQN's final mean success (fig3, 200 episodes) < 0.2" in text
+    assert "P-DQN 1000: 0.020 after 100 episodes" in text
+
+
+def test_claim_1_flips_when_pdqn_succeeds(store: Path) -> None:
+    write_job(store, "fig3", ENV, "P-DQN", SEEDS, success=lambda s, e: 0.8, her=None)
+    assert verdicts(store)["1"] == NOT_REPRODUCED
+
+
+def test_claim_1_needs_the_margin_over_her_pdqn(store: Path) -> None:
+    # P-DQN 0.15 < 0.2, but HER-PDQN only 0.3: not 0.5 better
+    write_job(store, "fig3", ENV, "P-DQN", SEEDS, success=lambda s, e: 0.15, her=None)
+    write_job(
+        store,
+        "fig3",
+        ENV,
+        "HER-PDQN",
+        SEEDS,
+        success=lambda s, e: 0.3,
+        returns=lambda s, e: min(-10.0, -100.0 + 4.0 * e),
+        steps=lambda s, e: 30.0 + s,
+        wall_s=30.0,
+    )
+    assert verdicts(store)["1"] == NOT_REPRODUCED
+
+
+def test_claim_1b_flips_when_the_long_run_learns(store: Path) -> None:
+    write_job(
+        store,
+        "fig3",
+        ENV,
+        "P-DQN 1000",
+        SEEDS,
+        success=lambda s, e: 0.02,
+        her=None,
+        episodes=100,
+        eval_every=20,
+        returns=lambda s, e: -50.0,
+    )
+    assert verdicts(store)["1b"] == NOT_REPRODUCED
+
+
+def test_claim_2_flips_when_convergence_is_slow(store: Path) -> None:
+    write_job(
+        store,
+        "fig3",
+        ENV,
+        "HER-PDQN",
+        SEEDS,
+        success=lambda s, e: e / 200,
+        episodes=200,
+        eval_every=10,
+    )
+    claim = {c.id: c for c in claims(load_results(store))}["2"]
+    assert claim.verdict == NOT_REPRODUCED
+    assert "at episode 180" in claim.measured  # 0.9 x final 1.0 first at 180 > 100
+
+
+def test_claim_2_is_not_reproduced_by_a_policy_that_never_succeeds(store: Path) -> None:
+    write_job(store, "fig3", ENV, "HER-PDQN", SEEDS, success=lambda s, e: 0.0)
+    assert verdicts(store)["2"] == NOT_REPRODUCED
+
+
+def test_claim_3_flips_when_m2_is_not_worst_or_the_rest_differ(store: Path) -> None:
+    write_job(
+        store, "fig4", ENV, "HER-PDQN m=2", SEEDS, her=("future", 2), success=lambda s, e: 0.99
+    )
+    assert verdicts(store)["3"] == NOT_REPRODUCED
+    write_job(
+        store, "fig4", ENV, "HER-PDQN m=2", SEEDS, her=("future", 2), success=lambda s, e: 0.1
+    )
+    assert verdicts(store)["3"] == REPRODUCED
+    # m = 8 far below m = 4 and 32, no seed spread (CIs are points): spread 0.45 > 0.1
+    write_job(
+        store, "fig4", ENV, "HER-PDQN m=8", SEEDS, her=("future", 8), success=lambda s, e: 0.5
+    )
+    assert verdicts(store)["3"] == NOT_REPRODUCED
+
+
+def test_claim_3_accepts_overlapping_cis_despite_a_large_spread(store: Path) -> None:
+    noisy = {4: lambda s, e: [0.2, 0.9, 1.0][s], 8: lambda s, e: [0.3, 0.5, 1.0][s]}
+    for m, f in noisy.items():
+        write_job(store, "fig4", ENV, f"HER-PDQN m={m}", SEEDS, her=("future", m), success=f)
+    write_job(
+        store, "fig4", ENV, "HER-PDQN m=2", SEEDS, her=("future", 2), success=lambda s, e: 0.05
+    )
+    claim = {c.id: c for c in claims(load_results(store))}["3"]
+    assert "(overlap)" in claim.measured and claim.verdict == REPRODUCED
+
+
+def test_claims_without_data_say_so(tmp_path: Path) -> None:
+    root = tmp_path / "r"
+    write_job(root, "obstacles", ENV, "HER-PDQN", SEEDS, success=lambda s, e: 1.0)
+    assert set(verdicts(root).values()) == {"no data"}
+
+
+def test_claims_fall_back_to_runs_of_an_including_experiment(tmp_path: Path) -> None:
+    root = tmp_path / "r"
+    write_job(root, "quick", ENV, "fig3/HER-PDQN", SEEDS, success=lambda s, e: 1.0 if e else 0.0)
+    write_job(root, "quick", ENV, "fig3/P-DQN", SEEDS, success=lambda s, e: 0.0, her=None)
+    write_job(root, "quick", ENV, "baselines/P-DQN", SEEDS, success=lambda s, e: 0.9, her=None)
+    found = {c.id: c for c in claims(load_results(root))}
+    assert found["1"].verdict == REPRODUCED  # baselines/P-DQN (0.9) is not fig3's P-DQN
+    assert "experiment 'quick'" in found["1"].measured
+
+
+# --------------------------------------------------------------------- one turn rule
+def test_turn_phases_are_maximal_runs_of_turning_steps() -> None:
+    flags = [True, True, False, True, False, False, True]
+    assert turn_phases(flags) == [(0, 2), (3, 1), (6, 1)]
+    assert turn_phases([False] * 3) == []
+    # a turn action that holds the heading (rate 0.01 rad/s < 5 deg) is not a turning step
+    held = make_trajectory([("forward", 1.0), ("turn", 0.01), ("turn", 0.5), ("forward", 1.0)])
+    assert turning(held) == [False, False, True, False]
+
+
+@pytest.mark.parametrize(
+    ("actions", "success", "expected"),
+    [
+        ([("turn", -0.8)] + [("forward", 1.0)] * 10, True, True),
+        ([("turn", -0.5), ("turn", -0.3)] + [("forward", 1.0)] * 10, True, True),
+        ([("forward", 1.0), ("turn", -0.8)] + [("forward", 1.0)] * 10, True, True),
+        ([("turn", -0.8)] + [("forward", 1.0)] * 10, False, False),  # goal not reached
+        ([("forward", 1.0)] * 3 + [("turn", -0.8)] + [("forward", 1.0)] * 5, True, True),
+        ([("forward", 1.0)] * 6 + [("turn", -0.8)] + [("forward", 1.0)] * 5, True, False),
+        ([("turn", -0.8), ("forward", 1.0), ("turn", 0.1)] + [("forward", 1.0)] * 5, True, True),
+        (
+            [("turn", -0.8), ("forward", 1.0), ("turn", 0.1), ("forward", 1.0), ("turn", 0.1)],
+            True,
+            False,
+        ),
+        (  # turn actions that hold the heading are straight flight
+            [("turn", -0.8), ("forward", 1.0)] + [("turn", 0.01)] * 3 + [("forward", 1.0)],
+            True,
+            True,
+        ),
+        (  # a slow turn that adds up: 0.06 rad/s per step, > 5 deg from the second step on
+            [("turn", -0.8), ("forward", 1.0)] + [("turn", 0.06)] * 4 + [("forward", 1.0)],
+            True,
+            False,
+        ),
+        ([("forward", 1.0)] * 10, True, False),  # never turns
+    ],
+)
+def test_one_turn_then_straight_rule(actions, success: bool, expected: bool) -> None:
+    ok, described = one_turn_then_straight(make_trajectory(actions, success=success))
+    assert ok is expected
+    assert f"{len(actions)} actions" in described
+
+
+def test_claim_4_reads_fig5_and_reports_heading_change(store: Path) -> None:
+    claim = {c.id: c for c in claims(load_results(store))}["4"]
+    assert claim.verdict == REPRODUCED
+    assert f"t=0 ({math.degrees(-0.785):.1f} deg)" in claim.measured
+    zigzag = [("turn", -0.8), ("forward", 1.0), ("turn", 0.2), ("forward", 1.0), ("turn", 0.2)]
+    write_trajectory(store, make_trajectory(zigzag))
+    assert verdicts(store)["4"] == NOT_REPRODUCED
+    (store / "trajectories" / "fig5.json").write_text('{"name": "fig5", "steps": []}')
+    results = load_results(store)
+    assert "fig5" not in results.trajectories
+    assert any("trajectory ignored" in w and "fig5.json" in w for w in results.warnings)
+    (store / "trajectories" / "fig5.json").unlink()
+    assert verdicts(store)["4"] == "no data"
+
+
+# ---------------------------------------------------------------------------------- CLI
+def test_cli_tables_and_errors(store: Path, tmp_path: Path, capsys) -> None:
+    assert main(["tables", "--results", str(store)]) == 0
+    for name in ("summary.md", "summary.csv", "summary.tex", "claims.md", "claims.csv"):
+        assert (store / "tables" / name).stat().st_size > 0
+    assert main(["tables", "--results", str(tmp_path / "missing")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    (tmp_path / "empty" / "runs").mkdir(parents=True)
+    assert main(["report", "--results", str(tmp_path / "empty")]) == 2
+    assert "no finished job" in capsys.readouterr().err
+    with pytest.raises(ResultsError, match="no finished job"):
+        load_results(tmp_path / "empty")
+
+
+def test_report_embeds_provenance_tables_and_relative_figure_paths(
+    store: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "figs"
+    out.mkdir()
+    (out / "fig5.png").write_bytes(b"png")
+    (out / "figures.json").write_text(
+        '{"figures": [{"name": "fig5", "files": ["fig5.png", "fig5.pdf"], "caption": "C5"}],'
+        ' "skipped": [{"name": "fig4", "reason": "experiment \'fig4\' has no finished jobs"}]}'
+    )
+    write_job(  # m=4 copied from fig3's identical job: its wall time is not counted again
+        store, "fig4", ENV, "HER-PDQN m=4", SEEDS, her=("future", 4),
+        success=lambda s, e: 0.0 if e == 0 else 0.92,
+        extra_manifest={"copied_from": "runs/fig3/UAVNav-v0/HER-PDQN/x"},
+    )  # fmt: skip
+    assert main(["report", "--results", str(store), "--out", str(out)]) == 0
+    report = (store / "report.md").read_text()
+    assert "| fig4 | UAVNav-v0 | 4 | 4 | 12 | 1 | 30.0 |" in report
+    assert "![fig5](../figs/fig5.png)" in report
+    assert "fig4: experiment 'fig4' has no finished jobs" in report
+    assert "0123456789ab" in report and "torch 2.13.0+cpu" in report
+    assert "| fig3 | UAVNav-v0 | 3 | 3 | 9 | 0 | 50.0 |" in report  # wall 30 + 10 + 10
+    assert "## Claims" in report and "| 4 |" in report
+    first = report
+    assert main(["report", "--results", str(store), "--out", str(out)]) == 0
+    assert (store / "report.md").read_text() == first
+
+
+def test_paper_figures_never_imports_the_training_code(store: Path) -> None:
+    code = (
+        "import sys\n"
+        "from paper_figures import figures, tables, report, load, metrics, style\n"
+        "from paper_figures.__main__ import main\n"
+        f"assert main(['tables', '--results', {str(store)!r}]) == 0\n"
+        "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('envs', 'algorithms', 'benchmark', 'torch', 'gymnasium'))\n"
+        "assert not bad, bad\n"
+        "assert 'matplotlib.pyplot' not in sys.modules\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    for path in sorted((Path(__file__).parents[1] / "paper_figures").glob("*.py")):
+        text = path.read_text()
+        for name in ("envs", "algorithms", "benchmark", "torch"):
+            assert f"import {name}" not in text and f"from {name}" not in text, path

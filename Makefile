@@ -55,11 +55,13 @@ bench: $(STAMP)
 reproduce: $(STAMP)
 	$(PY) -m benchmark run $(EXPERIMENTS) $(RUN_FLAGS)
 	$(MAKE) --no-print-directory artefacts
+	$(PY) -m paper_figures readme --results $(RESULTS)
 
 ## reproduce-paper: what the paper's Figs. 3-5 need (fig3, fig4), then figures and tables
 reproduce-paper: $(STAMP)
 	$(PY) -m benchmark run $(PAPER) $(RUN_FLAGS)
 	$(MAKE) --no-print-directory artefacts
+	$(PY) -m paper_figures readme --results $(RESULTS)
 
 ## artefacts: reference scores, trajectories, figures, tables and the report from RESULTS
 artefacts: $(STAMP)

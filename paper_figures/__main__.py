@@ -4,7 +4,8 @@
   (default ``paper_figures/output``), with ``figures.json`` (names, captions, skipped ones);
 - ``tables``: ``<results>/tables/summary.{md,csv,tex}`` and ``claims.{md,csv}``;
 - ``report``: the tables and ``<results>/report.md`` (embedding the figures in ``--out``);
-- ``all``: figures, then tables and report.
+- ``all``: figures, then tables and report;
+- ``readme``: the README's marked result sections from the tables (``paper_figures.readme``).
 
 Exit status 2 (with a message) if the results root is missing or holds no finished job.
 """
@@ -22,7 +23,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m paper_figures", description="Figures, tables and report from results/."
     )
-    parser.add_argument("command", choices=["figures", "tables", "report", "all"])
+    parser.add_argument("command", choices=["figures", "tables", "report", "all", "readme"])
+    parser.add_argument("--readme", default="README.md", help="README to update (readme)")
     parser.add_argument("--results", default="results", help="results root (default: results)")
     parser.add_argument(
         "--out",
@@ -53,6 +55,11 @@ def main(argv: list[str] | None = None) -> int:
 
         path = build_report(results, out)
         print(f"wrote {results.root / 'tables'}/summary.* claims.* and {path}")
+    if args.command == "readme":
+        from paper_figures.readme import update_readme
+
+        done = update_readme(results.root, args.readme)
+        print(f"updated {args.readme}: {', '.join(done) or 'no marked sections'}")
     return 0
 
 

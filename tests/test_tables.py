@@ -393,3 +393,26 @@ def test_paper_figures_never_imports_the_training_code(store: Path) -> None:
         text = path.read_text()
         for name in ("envs", "algorithms", "benchmark", "torch"):
             assert f"import {name}" not in text and f"from {name}" not in text, path
+
+
+def test_readme_sections_are_filled_from_the_tables(store: Path, tmp_path: Path) -> None:
+    from paper_figures.readme import update_readme
+
+    write_tables(load_results(store))
+    readme = tmp_path / "README.md"
+    readme.write_text(
+        "intro\n<!-- summary:start -->\nstale\n<!-- summary:end -->\n"
+        "<!-- claims:start -->\n<!-- claims:end -->\nend\n"
+    )
+    assert update_readme(store, readme) == ["claims", "summary"]
+    text = readme.read_text()
+    assert "stale" not in text and text.startswith("intro\n") and text.endswith("end\n")
+    rows = summary_rows(store)
+    her = rows[("fig3", "UAVNav-v0", "HER-PDQN")]
+    mean, std = float(her["final_success_mean"]), float(her["final_success_std"])
+    assert f"| HER-PDQN | {mean:.2f} ± {std:.2f} |" in text
+    for claim in claims(load_results(store)):
+        assert f"**{claim.verdict}**" in text
+    once = readme.read_text()
+    update_readme(store, readme)
+    assert readme.read_text() == once  # idempotent

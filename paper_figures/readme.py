@@ -1,0 +1,100 @@
+"""Keep the README's result sections true: replace the text between
+``<!-- NAME:start -->`` and ``<!-- NAME:end -->`` with tables generated from a results root
+(``python -m paper_figures readme``, run by ``make reproduce``). Sections:
+
+- ``claims``: ``tables/claims.md`` without its title (claim, measured, verdict columns);
+- ``summary``: final success mean ± std per run, one column per env;
+- ``reproduce``: seed-episodes and summed job wall time per experiment, from the manifests.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pandas as pd
+
+SECTIONS = ("claims", "summary", "reproduce")
+SUMMARY_EXPERIMENTS = ("fig3", "fig4", "baselines")
+"""Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``);
+if none of them has results, every experiment is shown."""
+
+
+def claims_section(root: Path) -> str:
+    df = pd.read_csv(root / "tables" / "claims.csv", dtype=str)
+    lines = ["| # | claim | measured | verdict |", "| --- | --- | --- | --- |"]
+    for _, r in df.iterrows():
+        cells = [r["id"], r["claim"], r["measured"], f"**{r['verdict']}**"]
+        lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
+    lines.append("")
+    lines.append(
+        "Rules that decide each verdict: [results/tables/claims.md](results/tables/claims.md)."
+    )
+    return "\n".join(lines)
+
+
+def summary_section(root: Path) -> str:
+    df = pd.read_csv(root / "tables" / "summary.csv")
+    shown = df[df["experiment"].isin(SUMMARY_EXPERIMENTS)]
+    df = shown if not shown.empty else df
+    means, stds = df["final_success_mean"], df["final_success_std"]
+    df["cell"] = [f"{m:.2f} ± {s:.2f}" for m, s in zip(means, stds, strict=True)]
+    blocks = []
+    for experiment, group in df.groupby("experiment", sort=False):
+        envs = list(dict.fromkeys(group["env"]))
+        runs = list(dict.fromkeys(group["run"]))
+        table = group.pivot(index="run", columns="env", values="cell").reindex(runs)[envs]
+        lines = [f"`{experiment}` ({int(group['episodes'].max())} episodes max):", ""]
+        lines.append("| run | " + " | ".join(envs) + " |")
+        lines.append("| --- |" + " --- |" * len(envs))
+        for run, row in table.iterrows():
+            cells = ["-" if pd.isna(v) else v for v in row]
+            lines.append(f"| {run} | " + " | ".join(cells) + " |")
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
+def reproduce_section(root: Path) -> str:
+    rows = {}
+    for manifest_path in sorted(root.glob("runs/*/*/*/*/manifest.json")):
+        m = json.loads(manifest_path.read_text())
+        config = json.loads((manifest_path.parent / "config.json").read_text())
+        r = rows.setdefault(m["experiment"], {"jobs": 0, "copied": 0, "seed_eps": 0, "wall": 0.0})
+        r["jobs"] += 1
+        if m.get("copied_from"):
+            r["copied"] += 1
+            continue
+        r["seed_eps"] += len(config["seeds"]) * int(config["loop"]["episodes"])
+        r["wall"] += float(m["wall_s"])
+    lines = [
+        "| experiment | jobs (copied) | seed-episodes trained | summed job wall time |",
+        "| --- | ---: | ---: | ---: |",
+    ]
+    total_eps, total_wall = 0, 0.0
+    for name, r in rows.items():
+        lines.append(
+            f"| `{name}` | {r['jobs']} ({r['copied']}) | {r['seed_eps']:,} | "
+            f"{r['wall'] / 60:.1f} min |"
+        )
+        total_eps += r["seed_eps"]
+        total_wall += r["wall"]
+    lines.append(f"| all | | {total_eps:,} | {total_wall / 60:.1f} min |")
+    return "\n".join(lines)
+
+
+def update_readme(root: str | Path, readme: str | Path = "README.md") -> list[str]:
+    """Rewrite the marked sections of ``readme``; returns the names of those replaced."""
+    root, readme = Path(root), Path(readme)
+    text = readme.read_text()
+    makers = {"claims": claims_section, "summary": summary_section, "reproduce": reproduce_section}
+    done = []
+    for name in SECTIONS:
+        pattern = re.compile(rf"(<!-- {name}:start -->).*?(<!-- {name}:end -->)", re.S)
+        if not pattern.search(text):
+            continue
+        body = makers[name](root)
+        text = pattern.sub(lambda m, b=body: f"{m.group(1)}\n{b}\n{m.group(2)}", text)
+        done.append(name)
+    readme.write_text(text)
+    return done

@@ -11,7 +11,7 @@ BENCH_DIR := .benchmarks
 
 # Experiments of `make reproduce` (benchmark/experiments/*.toml); RESULTS is the store and
 # WORKERS the parallel jobs (default: one per core).
-EXPERIMENTS  := fig3 fig4 obstacles baselines
+EXPERIMENTS  := fig3 fig4 obstacles baselines multi_agent
 PAPER        := fig3 fig4
 RESULTS      ?= results
 WORKERS      ?=

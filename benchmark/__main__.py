@@ -176,7 +176,7 @@ def cmd_list(args: argparse.Namespace) -> int:
         exp = experiments.load(name)
         jobs = exp.jobs()
         print(
-            f"  {name:<12} {len(jobs):>3} jobs {sum(j.seed_episodes for j in jobs):>7} "
+            f"  {name:<15} {len(jobs):>3} jobs {sum(j.seed_episodes for j in jobs):>7} "
             f"seed-episodes  {exp.description}"
         )
     print("envs:")
@@ -225,11 +225,11 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_rollouts(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from benchmark.rollouts import write_references, write_trajectories
+    from benchmark.rollouts import write_joint_trajectories, write_references, write_trajectories
 
     root = Path(args.results)
     print(f"wrote {write_references(root, args.eval_goals)}")
-    for path in write_trajectories(root):
+    for path in write_trajectories(root) + write_joint_trajectories(root):
         print(f"wrote {path}")
     return 0
 

@@ -52,6 +52,8 @@ from benchmark.loop import LoopConfig
 
 EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
 DEFAULT_ENV = "PAMDP/UAVNav-v0"
+MULTI_AGENT_ENVS = ("multi_uav_nav_v0",)
+"""PettingZoo envs a run may name (trained by ``benchmark.multi_agent``)."""
 
 TOP_KEYS = (
     "description",
@@ -238,10 +240,11 @@ def _defaults(
     env_ids = _typed(data, "envs", list, where, prefix, list(base["envs"]))
     if not env_ids:
         raise ExperimentError(f"{where}: {prefix}envs: must name at least one env")
+    allowed = [*envs.ENV_IDS, *MULTI_AGENT_ENVS]
     for env_id in env_ids:
-        if env_id not in envs.ENV_IDS:
+        if env_id not in allowed:
             raise ExperimentError(
-                f"{where}: {prefix}envs: unknown env {env_id!r}; registered: {sorted(envs.ENV_IDS)}"
+                f"{where}: {prefix}envs: unknown env {env_id!r}; allowed: {allowed}"
             )
     out["envs"] = tuple(env_ids)
     seeds = data.get("seeds", list(base["seeds"]))

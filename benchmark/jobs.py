@@ -32,6 +32,8 @@ TRAIN_CSV = ("member", "seed", "episode", "return", "success", "length")
 EVAL_CSV = ("member", "seed", "episode", "success_rate", "mean_return", "mean_steps", "diverged")
 TIMING_CSV = ("episode", "wall_s")
 OUTPUT_FILES = ("train.csv", "eval.csv", "timing.csv", "policy.pt")
+MULTI_AGENT_ENV = "multi_uav_nav_v0"
+"""The PettingZoo env: its jobs add team success and collision columns (benchmark.multi_agent)."""
 
 
 def _jsonable(value: Any) -> Any:
@@ -177,7 +179,14 @@ def run_job(
         if progress is not None:
             progress(len(seeds))
 
-    result = train(config["env"], algo_cls, algo_config, seeds, loop, on_episode)
+    if config["env"] == MULTI_AGENT_ENV:
+        from benchmark import multi_agent
+
+        result = multi_agent.train_multi_agent(algo_cls, algo_config, seeds, loop, on_episode)
+        train_cols, eval_cols = multi_agent.TRAIN_COLUMNS, multi_agent.EVAL_COLUMNS
+    else:
+        result = train(config["env"], algo_cls, algo_config, seeds, loop, on_episode)
+        train_cols, eval_cols = TRAIN_CSV, EVAL_CSV
     policy = io.BytesIO()
     torch.save(
         {
@@ -188,8 +197,8 @@ def run_job(
         policy,
     )
     files = {
-        "train.csv": _csv_bytes(TRAIN_CSV, result.train),
-        "eval.csv": _csv_bytes(EVAL_CSV, result.evaluation),
+        "train.csv": _csv_bytes(train_cols, result.train),
+        "eval.csv": _csv_bytes(eval_cols, result.evaluation),
         "timing.csv": _csv_bytes(
             TIMING_CSV,
             {"episode": np.arange(len(wall)), "wall_s": np.round(np.asarray(wall), 3)},
@@ -218,6 +227,15 @@ def load_policy(path: str | Path) -> tuple[Any, dict[str, Any]]:
     blob = torch.load(path, map_location="cpu", weights_only=False)
     config = blob["config"]
     algo_cls, algo_config, loop = build(config)
-    agent = make_agent(algo_cls, algo_config, config["env"], config["seeds"], loop.env_options)
+    if config["env"] == MULTI_AGENT_ENV:
+        from benchmark.multi_agent import JointRunner
+
+        runner = JointRunner(1, 1, loop.env_options)
+        obs_space, act_space = runner.spaces()
+        agent = algo_cls(
+            obs_space, act_space, algo_config, config["seeds"], goal_fns=runner.goal_functions()
+        )
+    else:
+        agent = make_agent(algo_cls, algo_config, config["env"], config["seeds"], loop.env_options)
     agent.load_state_dict(blob["state"])
     return agent, config

@@ -208,6 +208,98 @@ def write_trajectories(root: Path) -> list[Path]:
     return written
 
 
+def joint_trajectory(policy_path: Path, member: int = 0) -> dict[str, Any]:
+    """One greedy joint episode of a multi-UAV population's member on the first evaluation
+    episode: per UAV its goal, outcome and states (``steps`` as in ``greedy_trajectory``)."""
+    from envs.multi_uav_nav_v0 import parallel_env
+
+    agent, config = load_policy(policy_path)
+    env = parallel_env(**config["env_options"])
+    names = list(env.possible_agents)
+    actions = HybridActionSpec(env.action_space(names[0]))
+    obs, _ = env.reset(seed=EVAL_SEED)
+    task = env.unwrapped._task
+    uavs = [
+        {"agent": a, "goal": [float(v) for v in task.goal[j]], "success": False, "collided": False}
+        for j, a in enumerate(names)
+    ]
+    steps: list[list[dict[str, Any]]] = [[] for _ in names]
+    last = {a: obs[a] for a in names}
+    s = agent.num_members
+    for t in range(int(env.max_cycles)):
+        batch = {
+            key: np.broadcast_to(
+                np.stack([last[a][key] for a in names]), (s, len(names), *last[names[0]][key].shape)
+            ).copy()
+            for key in ("observation", "achieved_goal", "desired_goal")
+        }
+        k_all, x_all = agent.act(batch, False)
+        k, params = actions.to_env(k_all[member], x_all[member])
+        acts = {}
+        for j, a in enumerate(names):
+            if a not in env.agents:
+                continue
+            kk = int(k[j])
+            steps[j].append(_state_of(task, j, t) | _action(kk, float(params[kk][j].ravel()[0])))
+            acts[a] = (kk, tuple(p[j] for p in params))
+        flying = list(acts)
+        obs, _, term, trunc, info = env.step(acts)
+        for a in flying:
+            j = names.index(a)
+            last[a] = obs[a]
+            uavs[j]["success"] |= bool(info[a]["is_success"])
+            uavs[j]["collided"] |= bool(info[a]["collided"])
+            if term[a] or trunc[a]:
+                steps[j].append(
+                    _state_of(task, j, t + 1) | {"k": None, "action": None, "param": None}
+                )
+        if not env.agents:
+            break
+    for j, uav in enumerate(uavs):
+        uav["steps"] = steps[j]
+        uav["length"] = len(steps[j]) - 1
+    return {
+        "name": "",
+        "env": config["env"],
+        "experiment": config["experiment"],
+        "label": config["label"],
+        "seed": int(config["seeds"][member]),
+        "n_agents": len(names),
+        "field_half_size": float(env.config.field_half_size),
+        "goal_radius": float(env.config.goal_radius),
+        "collision_distance": float(env.config.collision_distance),
+        "team_success": all(u["success"] for u in uavs),
+        "uavs": uavs,
+    }
+
+
+def _state_of(task: Any, j: int, t: int) -> dict[str, Any]:
+    return {
+        "t": t,
+        "x": float(task.pos[j, 0]),
+        "y": float(task.pos[j, 1]),
+        "heading": float(task.heading[j]),
+        "speed": float(task.speed[j]),
+    }
+
+
+def write_joint_trajectories(root: Path) -> list[Path]:
+    """``trajectories/multi_<label>.json`` for every learning run of ``multi_agent``."""
+    written = []
+    for folder in sorted((root / "runs" / "multi_agent").glob("*/*")):
+        configs = sorted(folder.glob("*/config.json"))
+        if not configs:
+            continue
+        config = json.loads(configs[0].read_text())
+        if config["algo"] == "random":
+            continue
+        policy = _first_policy(root, "multi_agent", config["env"], config["label"])
+        if policy is not None:
+            traj = joint_trajectory(policy, 0)
+            written.append(_write_json(root, f"multi_{slug(config['label'])}", traj))
+    return written
+
+
 def _write_json(root: Path, name: str, traj: dict[str, Any]) -> Path:
     traj["name"] = name
     path = root / "trajectories" / f"{name}.json"

@@ -90,7 +90,13 @@ def test_every_shipped_experiment_loads_and_expands() -> None:
 def test_quick_includes_every_experiment_shrunk() -> None:
     quick = experiments.load("quick")
     jobs = quick.jobs()
-    assert {j.label.split("/")[0] for j in jobs} == {"fig3", "fig4", "obstacles", "baselines"}
+    assert {j.label.split("/")[0] for j in jobs} == {
+        "fig3",
+        "fig4",
+        "obstacles",
+        "baselines",
+        "multi_agent",
+    }
     assert all(j.config["seeds"] == [0, 1] for j in jobs)
     assert all(j.config["loop"]["episodes"] == 10 for j in jobs)
     full = sum(len(experiments.load(n).jobs()) for n in quick.includes)

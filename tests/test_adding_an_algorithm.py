@@ -52,3 +52,39 @@ def test_documented_outside_algorithm_runs_through_the_cli(tmp_path: Path) -> No
         [*command[:-1], "huber=2.0"], cwd=tmp_path, env=env, capture_output=True, text=True
     )
     assert bad.returncode == 2 and "huber_delta" in bad.stderr
+
+
+def test_documented_comparison_experiment_runs_and_reaches_the_tables(tmp_path: Path) -> None:
+    text = DOC.read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S)
+    toml = re.search(r"```toml\n(.*?)```", text, re.S)
+    assert code is not None and toml is not None
+    package = tmp_path / "my_algos"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "huber_pdqn.py").write_text(code.group(1))
+    (tmp_path / "my_comparison.toml").write_text(toml.group(1))
+    env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{ROOT}"}
+    run = subprocess.run(
+        [
+            *(sys.executable, "-m", "benchmark", "run", "my_comparison.toml"),
+            *("--results", "results", "--seeds", "1", "--episodes", "2", "--workers", "1"),
+            "--no-progress",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "ran 8" in run.stdout
+    tables = subprocess.run(
+        [sys.executable, "-m", "paper_figures", "tables", "--results", "results"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert tables.returncode == 0, tables.stderr[-3000:]
+    summary = (tmp_path / "results" / "tables" / "summary.md").read_text()
+    assert summary.count("HER-Huber-PDQN") == 4  # one row per env

@@ -123,7 +123,7 @@ class Trainer:
         obs, _ = self.vec.reset(
             seed=[episode_seed(seed, episode, c) for seed in self.seeds for c in range(e)]
         )
-        batch = _empty_batch(s, e, self.horizon, d, g, p)
+        batch = empty_batch(s, e, self.horizon, d, g, p)
         batch.observation[:, :, 0] = obs["observation"].reshape(s, e, d)
         batch.achieved_goal[:, :, 0] = obs["achieved_goal"].reshape(s, e, g)
         batch.desired_goal[:] = obs["desired_goal"].reshape(s, e, g)
@@ -223,7 +223,8 @@ def train(
     )
 
 
-def _empty_batch(s: int, e: int, horizon: int, d: int, g: int, p: int) -> EpisodeBatch:
+def empty_batch(s: int, e: int, horizon: int, d: int, g: int, p: int) -> EpisodeBatch:
+    """A zeroed, padded batch of one ``horizon``-step episode per member and slot."""
     return EpisodeBatch(
         observation=np.zeros((s, e, horizon + 1, d), dtype=np.float32),
         achieved_goal=np.zeros((s, e, horizon + 1, g), dtype=np.float32),

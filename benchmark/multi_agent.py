@@ -27,7 +27,7 @@ import numpy as np
 from algorithms.base import GoalFunctions, HybridActionSpec
 from algorithms.replay import EpisodeBatch
 from benchmark.evaluate import EVAL_SEED
-from benchmark.loop import LoopConfig, episode_seed
+from benchmark.loop import LoopConfig, empty_batch, episode_seed
 from envs.multi_uav_nav_v0 import MultiUAVNavEnv, parallel_env
 
 ENV_ID = "multi_uav_nav_v0"
@@ -96,7 +96,7 @@ class JointRunner:
                 obs[i, j] = o[name]["observation"]
                 achieved[i, j] = o[name]["achieved_goal"]
                 desired[i, j] = o[name]["desired_goal"]
-        batch = _empty(s, e, self.horizon, d, g, p)
+        batch = empty_batch(s, e, self.horizon, d, g, p)
         batch.observation[:, :, 0] = obs.reshape(s, e, d)
         batch.achieved_goal[:, :, 0] = achieved.reshape(s, e, g)
         batch.desired_goal[:] = desired.reshape(s, e, g)
@@ -168,20 +168,6 @@ class JointRunner:
     def spaces(self) -> tuple[Any, Any]:
         env = self.envs[0]
         return env.observation_space(self.names[0]), env.action_space(self.names[0])
-
-
-def _empty(s: int, e: int, horizon: int, d: int, g: int, p: int) -> EpisodeBatch:
-    return EpisodeBatch(
-        observation=np.zeros((s, e, horizon + 1, d), dtype=np.float32),
-        achieved_goal=np.zeros((s, e, horizon + 1, g), dtype=np.float32),
-        desired_goal=np.zeros((s, e, g), dtype=np.float32),
-        k=np.zeros((s, e, horizon), dtype=np.int64),
-        x=np.zeros((s, e, horizon, p), dtype=np.float32),
-        reward=np.zeros((s, e, horizon), dtype=np.float32),
-        terminated=np.zeros((s, e, horizon), dtype=bool),
-        crashed=np.zeros((s, e, horizon), dtype=bool),
-        length=np.zeros((s, e), dtype=np.int64),
-    )
 
 
 def episode_metrics(ep: JointEpisodes) -> dict[str, np.ndarray]:

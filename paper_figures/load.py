@@ -14,6 +14,13 @@ label of config.json (it may contain ``/``, e.g. ``"fig3/HER-PDQN"`` in ``quick`
 ``name`` its last path component (the algorithm's name in the paper, which fixes its
 colour), and ``display`` the legend name: ``name``, or the full label where two labels of
 one experiment share a name.
+
+Multi-UAV jobs (env ``multi_uav_nav_v0``, experiment ``multi_agent``) have the same layout
+with extra columns: eval ``team_success_rate`` and ``collision_rate``, train ``team_success``
+and ``collision_rate`` (NaN in the frames of single-UAV jobs), ``success_rate`` being the
+individual success (fraction of UAVs that reached their own goal); ``n_agents`` comes from
+config.json ``env_options``. Their trajectories (``trajectories/multi_<label>.json``, with a
+``uavs`` list) are in :attr:`Results.multi_trajectories`.
 """
 
 from __future__ import annotations
@@ -32,6 +39,8 @@ KEYS = ["experiment", "env", "label"]
 """Columns identifying a run."""
 
 TRAIN_COLUMNS = ["member", "seed", "episode", "return", "success", "length"]
+TRAIN_MULTI_COLUMNS = ["team_success", "collision_rate"]
+"""Extra train.csv columns of multi-UAV jobs (NaN for the others)."""
 EVAL_COLUMNS = [
     "member",
     "seed",
@@ -41,6 +50,12 @@ EVAL_COLUMNS = [
     "mean_steps",
     "diverged",
 ]
+EVAL_MULTI_COLUMNS = ["team_success_rate", "collision_rate"]
+"""Extra eval.csv columns of multi-UAV jobs (NaN for the others)."""
+MULTI_AGENT = "multi_agent"
+"""The multi-UAV experiment."""
+MULTI_AGENT_ENVS = ("multi_uav_nav_v0",)
+"""PettingZoo multi-UAV envs: no scripted controller, hence no row in references.csv."""
 REFERENCE_COLUMNS = ["env", "policy", "success_rate", "mean_steps", "mean_return", "episodes"]
 
 
@@ -55,22 +70,28 @@ class Results:
     root: Path
     runs: pd.DataFrame
     """One row per job folder: the run keys, name/display, algo, her_strategy, her_m,
-    episodes, n_seeds, seeds, job, path, wall_s, started, ended, host, cpu_count,
-    torch_threads, commit, dirty, packages (JSON text), copied_from, n_diverged."""
+    n_agents (config env_options, NaN if absent), episodes, n_seeds, seeds, job, path, wall_s,
+    started, ended, host, cpu_count, torch_threads, commit, dirty, packages (JSON text),
+    copied_from, n_diverged."""
     train: pd.DataFrame
-    """train.csv rows: run keys, name, display, job, seed, episode, return, success, length."""
+    """train.csv rows: run keys, name, display, job, seed, episode, return, success, length,
+    team_success, collision_rate (the last two NaN for single-UAV jobs)."""
     eval: pd.DataFrame
     """eval.csv rows: run keys, name, display, job, seed, episode, success_rate, mean_return,
-    mean_steps, diverged."""
+    mean_steps, diverged, team_success_rate, collision_rate (the last two NaN for single-UAV
+    jobs)."""
     seeds: pd.DataFrame
     """One row per run and seed: run keys, name, display, job, seed, diverged (bool: any eval
     row flagged or the manifest lists it), final_episode, final_success, final_mean_steps,
-    final_train_return (mean of the seed's last 10 training episodes)."""
+    final_team_success, final_collision_rate (NaN for single-UAV jobs), final_train_return
+    (mean of the seed's last 10 training episodes)."""
     references: pd.DataFrame | None
     """reference/references.csv (env, policy, success_rate, mean_steps, ...), or None."""
     trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """trajectories/<name>.json by name."""
+    """trajectories/<name>.json by name (single-UAV episodes)."""
     warnings: tuple[str, ...] = ()
+    multi_trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """trajectories/<name>.json holding a ``uavs`` list (multi-UAV joint episodes), by name."""
 
 
 FINAL_RETURN_WINDOW = 10
@@ -91,14 +112,20 @@ def _read_json(path: Path) -> dict[str, Any]:
         raise ResultsError(f"{path} is not valid JSON: {err}") from err
 
 
-def _read_csv(path: Path, columns: list[str]) -> pd.DataFrame:
+def _read_csv(path: Path, columns: list[str], optional: list[str] | None = None) -> pd.DataFrame:
+    """``columns`` (required) then ``optional`` (NaN where the file lacks them) of a CSV."""
     if not path.is_file():
         raise ResultsError(f"{path} is missing (the job folder has DONE)")
     df = pd.read_csv(path)
     missing = [c for c in columns if c not in df.columns]
     if missing:
         raise ResultsError(f"{path} lacks columns {missing} (has {list(df.columns)})")
-    return df[columns]
+    df = df[columns + [c for c in optional or [] if c in df.columns]].copy()
+    for column in optional or []:
+        if column not in df.columns:
+            df[column] = np.nan
+        df[column] = df[column].astype(np.float64)
+    return df
 
 
 def _her(config: dict[str, Any]) -> tuple[str, float]:
@@ -108,6 +135,11 @@ def _her(config: dict[str, Any]) -> tuple[str, float]:
     strategy = str(her.get("strategy", "none"))
     m = her.get("m")
     return strategy, float(m) if isinstance(m, int | float) else float("nan")
+
+
+def _n_agents(config: dict[str, Any]) -> float:
+    n = (config.get("env_options") or {}).get("n_agents")
+    return float(n) if isinstance(n, int | float) and not isinstance(n, bool) else float("nan")
 
 
 def assign_display(df: pd.DataFrame) -> pd.DataFrame:
@@ -129,8 +161,8 @@ def _job_frames(folder: Path, root: Path) -> tuple[dict[str, Any], pd.DataFrame,
     for key in ("experiment", "label", "env"):
         if key not in config:
             raise ResultsError(f"{folder / 'config.json'} has no {key!r}")
-    train = _read_csv(folder / "train.csv", TRAIN_COLUMNS)
-    ev = _read_csv(folder / "eval.csv", EVAL_COLUMNS)
+    train = _read_csv(folder / "train.csv", TRAIN_COLUMNS, TRAIN_MULTI_COLUMNS)
+    ev = _read_csv(folder / "eval.csv", EVAL_COLUMNS, EVAL_MULTI_COLUMNS)
     seeds = [int(s) for s in manifest.get("seeds", config.get("seeds", []))]
     flags = [bool(d) for d in manifest.get("diverged", [False] * len(seeds))]
     strategy, m = _her(config)
@@ -142,6 +174,7 @@ def _job_frames(folder: Path, root: Path) -> tuple[dict[str, Any], pd.DataFrame,
         "algo": str(config.get("algo", "")),
         "her_strategy": strategy,
         "her_m": m,
+        "n_agents": _n_agents(config),
         "episodes": int((config.get("loop") or {}).get("episodes", -1)),
         "n_seeds": len(seeds),
         "seeds": " ".join(str(s) for s in seeds),
@@ -180,6 +213,8 @@ def _seed_table(train: pd.DataFrame, ev: pd.DataFrame, runs: pd.DataFrame) -> pd
     seeds["final_episode"] = final["episode"].astype(int)
     seeds["final_success"] = final["success_rate"].astype(float)
     seeds["final_mean_steps"] = final["mean_steps"].astype(float)
+    seeds["final_team_success"] = final["team_success_rate"].astype(float)
+    seeds["final_collision_rate"] = final["collision_rate"].astype(float)
     flagged = ev.groupby(keys)["diverged"].max().astype(bool)
     manifest = set()
     for _, r in runs.iterrows():
@@ -249,6 +284,7 @@ def load_results(root: str | Path) -> Results:
     train = finish(train.drop(columns=["member"]), [*KEYS, "seed", "episode"])
     ev = finish(ev.drop(columns=["member"]), [*KEYS, "seed", "episode"])
     seeds = finish(seeds, [*KEYS, "seed"])
+    single, multi = all_trajectories(root, warnings)
     return Results(
         root=root,
         runs=runs,
@@ -256,8 +292,9 @@ def load_results(root: str | Path) -> Results:
         eval=ev,
         seeds=seeds,
         references=load_references(root),
-        trajectories=load_trajectories(root, warnings),
+        trajectories=single,
         warnings=tuple(warnings),
+        multi_trajectories=multi,
     )
 
 
@@ -279,29 +316,73 @@ def reference(refs: pd.DataFrame | None, env: str, policy: str, column: str) -> 
 
 
 TRAJECTORY_KEYS = ("env", "goal", "steps", "success")
+MULTI_TRAJECTORY_KEYS = ("env", "n_agents", "team_success", "uavs")
+UAV_KEYS = ("agent", "goal", "success", "collided", "steps")
+STEP_KEYS = ("x", "y", "heading", "k", "action")
 
 
-def load_trajectories(root: Path, warnings: list[str] | None = None) -> dict[str, dict[str, Any]]:
-    """``trajectories/*.json`` by their file stem, in sorted order. A file that is not valid
-    JSON or lacks one of :data:`TRAJECTORY_KEYS` (or whose steps lack x, y, heading, action)
-    is left out with a warning appended to ``warnings``."""
-    out: dict[str, dict[str, Any]] = {}
+def _check_steps(path: Path, steps: Any, where: str = "") -> None:
+    if not isinstance(steps, list) or len(steps) < 1:
+        raise ResultsError(f"{path}{where} lacks a non-empty steps list")
+    for step in steps:
+        if not isinstance(step, dict) or not all(k in step for k in STEP_KEYS):
+            raise ResultsError(f"{path}{where}: a step lacks x, y, heading, k or action")
+
+
+def _is_multi(data: dict[str, Any]) -> bool:
+    return "uavs" in data
+
+
+Docs = dict[str, dict[str, Any]]
+
+
+def all_trajectories(root: Path, warnings: list[str] | None = None) -> tuple[Docs, Docs]:
+    """``(single-UAV, multi-UAV)`` trajectory documents of ``trajectories/*.json`` by file
+    stem (see :func:`load_trajectories`, :func:`load_multi_trajectories`)."""
+    single: Docs = {}
+    multi: Docs = {}
     for path in sorted((Path(root) / "trajectories").glob("*.json")):
         try:
             data = _read_json(path)
-            missing = [k for k in TRAJECTORY_KEYS if k not in data]
-            steps = data.get("steps")
-            if missing or not isinstance(steps, list) or len(steps) < 1:
-                raise ResultsError(f"{path} lacks {missing or ['a non-empty steps list']}")
-            for step in steps:
-                if not all(k in step for k in ("x", "y", "heading", "k", "action")):
-                    raise ResultsError(f"{path}: a step lacks x, y, heading, k or action")
+            if not isinstance(data, dict):
+                raise ResultsError(f"{path} is not a JSON object")
+            if not _is_multi(data):
+                missing = [k for k in TRAJECTORY_KEYS if k not in data]
+                if missing:
+                    raise ResultsError(f"{path} lacks {missing}")
+                _check_steps(path, data["steps"])
+            else:
+                missing = [k for k in MULTI_TRAJECTORY_KEYS if k not in data]
+                uavs = data.get("uavs")
+                if missing or not isinstance(uavs, list) or len(uavs) < 1:
+                    raise ResultsError(f"{path} lacks {missing or ['a non-empty uavs list']}")
+                for j, uav in enumerate(uavs):
+                    lacks = [k for k in UAV_KEYS if k not in uav] if isinstance(uav, dict) else []
+                    if not isinstance(uav, dict):
+                        raise ResultsError(f"{path}: uavs[{j}] is not an object")
+                    if lacks:
+                        raise ResultsError(f"{path}: uavs[{j}] lacks {lacks}")
+                    _check_steps(path, uav["steps"], f" uavs[{j}]")
         except ResultsError as err:
             if warnings is not None:
                 warnings.append(f"trajectory ignored: {err}")
             continue
-        out[path.stem] = data
-    return out
+        (multi if _is_multi(data) else single)[path.stem] = data
+    return single, multi
+
+
+def load_trajectories(root: Path, warnings: list[str] | None = None) -> Docs:
+    """Single-UAV ``trajectories/*.json`` (no ``uavs`` list) by their file stem, in sorted
+    order. A file that is not valid JSON or lacks one of :data:`TRAJECTORY_KEYS` (or whose
+    steps lack x, y, heading, k, action) is left out with a warning appended to ``warnings``."""
+    return all_trajectories(root, warnings)[0]
+
+
+def load_multi_trajectories(root: Path, warnings: list[str] | None = None) -> Docs:
+    """Multi-UAV ``trajectories/*.json`` (with a ``uavs`` list, e.g. ``multi_HER-PDQN_n=3``)
+    by their file stem, sorted. One lacking :data:`MULTI_TRAJECTORY_KEYS`, a UAV lacking
+    :data:`UAV_KEYS` or a step lacking x, y, heading, k, action is left out with a warning."""
+    return all_trajectories(root, warnings)[1]
 
 
 @dataclass(frozen=True)

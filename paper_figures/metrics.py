@@ -14,13 +14,14 @@ Conventions (used everywhere):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 
 from paper_figures import stats
-from paper_figures.load import KEYS, View, reference
+from paper_figures.load import KEYS, MULTI_AGENT_ENVS, View, reference
 from paper_figures.style import label_key
 
 BOOTSTRAP_SEED = 0
@@ -177,9 +178,18 @@ def score_matrices(view: View, refs: pd.DataFrame | None) -> ScoreSet:
     matrices: normalised to random = 0, scripted = 1 with ``references.csv`` when it has both
     baselines for every env (with distinct success rates), raw success rates otherwise.
     Diverged seeds are dropped; if that leaves unequal seed counts across envs, each env keeps
-    its lowest-numbered seeds up to the smallest count (noted)."""
-    envs = view.envs()
+    its lowest-numbered seeds up to the smallest count (noted). Multi-UAV envs
+    (:data:`MULTI_AGENT_ENVS`, no scripted controller) are left out (noted)."""
     notes: list[str] = []
+    envs = [e for e in view.envs() if e not in MULTI_AGENT_ENVS]
+    for env in view.envs():
+        if env in MULTI_AGENT_ENVS:
+            notes.append(f"{env} left out (multi-UAV env, no scripted reference)")
+    view = replace(
+        view,
+        runs=view.runs[view.runs["env"].isin(envs)],
+        seeds=view.seeds[view.seeds["env"].isin(envs)],
+    )
     lows = [reference(refs, e, "random", "success_rate") for e in envs]
     highs = [reference(refs, e, "scripted", "success_rate") for e in envs]
     usable = all(
@@ -224,3 +234,97 @@ def displays(view: View) -> list[str]:
         if p.display not in out:
             out.append(p.display)
     return out
+
+
+# ------------------------------------------------------------------------------ multi-UAV
+MULTI_METRICS = {
+    "team": ("final_team_success", "team_success_rate"),
+    "individual": ("final_success", "success_rate"),
+    "collision": ("final_collision_rate", "collision_rate"),
+}
+"""Multi-UAV metric -> (seed-table column of its final value, eval.csv column)."""
+
+
+@dataclass(frozen=True)
+class MultiRunStats:
+    """The multi-UAV numbers of one run: final evaluation values, mean and std (ddof = 0)
+    over the non-diverged seeds."""
+
+    experiment: str
+    env: str
+    label: str
+    display: str
+    n_agents: float
+    episodes: int
+    seeds: int
+    diverged: int
+    team_mean: float
+    team_std: float
+    individual_mean: float
+    individual_std: float
+    collision_mean: float
+    collision_std: float
+    final_train_return: float
+
+
+def _finite_mean_std(values: np.ndarray) -> tuple[float, float]:
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return float("nan"), float("nan")
+    mean, std = stats.mean_std(values)
+    return float(mean), float(std)
+
+
+def multi_run_stats(view: View, env: str, label: str) -> MultiRunStats:
+    """:class:`MultiRunStats` of one run of ``view``."""
+    seeds = run_rows(view.seeds, env, label)
+    runs = run_rows(view.runs, env, label)
+    ok = alive_seeds(seeds)
+    values = {
+        key: _finite_mean_std(ok[column].to_numpy(dtype=np.float64))
+        for key, (column, _) in MULTI_METRICS.items()
+    }
+    returns = ok["final_train_return"].to_numpy(dtype=np.float64)
+    returns = returns[np.isfinite(returns)]
+    return MultiRunStats(
+        experiment=str(runs["experiment"].iloc[0]),
+        env=env,
+        label=label,
+        display=str(runs["display"].iloc[0]),
+        n_agents=n_agents(view, env, label),
+        episodes=int(seeds["final_episode"].max()) if len(seeds) else -1,
+        seeds=len(seeds),
+        diverged=int(seeds["diverged"].astype(bool).sum()),
+        team_mean=values["team"][0],
+        team_std=values["team"][1],
+        individual_mean=values["individual"][0],
+        individual_std=values["individual"][1],
+        collision_mean=values["collision"][0],
+        collision_std=values["collision"][1],
+        final_train_return=float(returns.mean()) if returns.size else float("nan"),
+    )
+
+
+def n_agents(view: View, env: str, label: str) -> float:
+    """The run's number of UAVs: config.json ``env_options.n_agents``, else ``n=<int>`` in its
+    label, else NaN."""
+    runs = run_rows(view.runs, env, label)
+    values = runs["n_agents"].to_numpy(dtype=np.float64) if "n_agents" in runs else np.array([])
+    values = values[np.isfinite(values)]
+    if values.size:
+        return float(values.max())
+    found = re.search(r"\bn=(\d+)\b", label)
+    return float(found.group(1)) if found else float("nan")
+
+
+def multi_sort_key(s: MultiRunStats) -> tuple:
+    """Rows ordered by n_agents (unknown last), then the run label order, then env."""
+    n = s.n_agents if math.isfinite(s.n_agents) else math.inf
+    return (n, label_key(s.label), s.env)
+
+
+def all_multi_run_stats(view: View) -> list[MultiRunStats]:
+    """:func:`multi_run_stats` of every run of ``view`` (the multi_agent experiment), sorted
+    by n_agents then run."""
+    out = [multi_run_stats(view, env, label) for env in view.envs() for label in view.labels(env)]
+    return sorted(out, key=multi_sort_key)

@@ -3,7 +3,9 @@
 (``python -m paper_figures readme``, run by ``make reproduce``). Sections:
 
 - ``claims``: ``tables/claims.md`` without its title (claim, measured, verdict columns);
-- ``summary``: final success mean ± std per run, one column per env;
+- ``summary``: final success mean ± std per run, one column per env (never multi_agent);
+- ``multi_agent``: ``tables/multi_agent.md`` without its title (team / individual success,
+  collision rate per run), or a note that there are no multi-UAV results yet;
 - ``reproduce``: seed-episodes and summed job wall time per experiment, from the manifests.
 """
 
@@ -15,10 +17,12 @@ from pathlib import Path
 
 import pandas as pd
 
-SECTIONS = ("claims", "summary", "reproduce")
+SECTIONS = ("claims", "summary", "multi_agent", "reproduce")
 SUMMARY_EXPERIMENTS = ("fig3", "fig4", "baselines")
 """Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``);
-if none of them has results, every experiment is shown."""
+if none of them has results, every experiment but ``multi_agent`` is shown."""
+MULTI_AGENT = "multi_agent"
+"""Its own section (team and individual success); never in the summary."""
 
 
 def claims_section(root: Path) -> str:
@@ -37,7 +41,7 @@ def claims_section(root: Path) -> str:
 def summary_section(root: Path) -> str:
     df = pd.read_csv(root / "tables" / "summary.csv")
     shown = df[df["experiment"].isin(SUMMARY_EXPERIMENTS)]
-    df = shown if not shown.empty else df
+    df = (shown if not shown.empty else df[df["experiment"] != MULTI_AGENT]).copy()
     means, stds = df["final_success_mean"], df["final_success_std"]
     df["cell"] = [f"{m:.2f} ± {s:.2f}" for m, s in zip(means, stds, strict=True)]
     blocks = []
@@ -53,6 +57,17 @@ def summary_section(root: Path) -> str:
             lines.append(f"| {run} | " + " | ".join(cells) + " |")
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks)
+
+
+def multi_agent_section(root: Path) -> str:
+    path = root / "tables" / "multi_agent.md"
+    if not path.is_file():
+        return "No `multi_agent` results yet (no finished multi-UAV jobs)."
+    lines = path.read_text().splitlines()
+    if lines and lines[0].startswith("# "):
+        lines = lines[1:]
+    body = "\n".join(lines).strip("\n")
+    return body + "\n\nAs a file: [results/tables/multi_agent.md](results/tables/multi_agent.md)."
 
 
 def reproduce_section(root: Path) -> str:
@@ -87,7 +102,12 @@ def update_readme(root: str | Path, readme: str | Path = "README.md") -> list[st
     """Rewrite the marked sections of ``readme``; returns the names of those replaced."""
     root, readme = Path(root), Path(readme)
     text = readme.read_text()
-    makers = {"claims": claims_section, "summary": summary_section, "reproduce": reproduce_section}
+    makers = {
+        "claims": claims_section,
+        "summary": summary_section,
+        "multi_agent": multi_agent_section,
+        "reproduce": reproduce_section,
+    }
     done = []
     for name in SECTIONS:
         pattern = re.compile(rf"(<!-- {name}:start -->).*?(<!-- {name}:end -->)", re.S)

@@ -1,5 +1,6 @@
 """``<results>/report.md``: provenance (manifest summary), the figures of the output folder
-(with their captions from ``figures.json``), and the summary and claims tables.
+(with their captions from ``figures.json``), a Multi-UAV section (the ``multi_agent_*``
+figures and the multi_agent table), and the summary and claims tables.
 
 The figures are linked by paths relative to the report, so the report renders wherever the
 results root and the figure folder sit relative to each other. The tables are (re)written
@@ -22,12 +23,26 @@ from paper_figures.tables import (
     env_name,
     fmt,
     markdown_table,
+    multi_agent_missing,
+    multi_markdown,
     summary_display_rows,
     summary_stats,
     write_tables,
 )
 
-FIGURE_ORDER = ("fig3", "fig4", "fig5", "curves_", "aggregate_", "trajectories_")
+FIGURE_ORDER = (
+    "fig3",
+    "fig4",
+    "fig5",
+    "curves_",
+    "aggregate_",
+    "trajectories_",
+    "multi_agent_curves",
+    "multi_agent_episode_",
+)
+MULTI_FIGURE_PREFIX = "multi_agent_"
+"""Figures shown in the Multi-UAV section instead of the Figures section (with
+``curves_multi_agent`` / ``aggregate_multi_agent``, e.g. their skip reasons)."""
 
 
 def _distinct(values: pd.Series) -> str:
@@ -111,15 +126,21 @@ def _figure_rank(name: str) -> tuple[int, str]:
     return len(FIGURE_ORDER), name
 
 
-def figures_section(figures_dir: Path, report_path: Path) -> str:
+def _is_multi(name: str) -> bool:
+    return name.startswith(MULTI_FIGURE_PREFIX) or name.endswith("_multi_agent")
+
+
+def _figure_lines(figures_dir: Path, report_path: Path, multi: bool) -> list[str] | None:
+    """Markdown of the figures (and skipped ones) of ``figures.json`` that are (``multi``) or
+    are not multi-UAV figures; None if there is no ``figures.json``."""
     index = figures_dir / "figures.json"
-    lines = ["## Figures", ""]
     if not index.is_file():
-        lines.append(f"No figures in {figures_dir} (run `python -m paper_figures figures` first).")
-        return "\n".join(lines) + "\n"
+        return None
     log = json.loads(index.read_text())
     rel = Path(os.path.relpath(figures_dir.resolve(), report_path.parent.resolve()))
-    for item in sorted(log.get("figures", []), key=lambda f: _figure_rank(f["name"])):
+    lines: list[str] = []
+    made = [f for f in log.get("figures", []) if _is_multi(f["name"]) == multi]
+    for item in sorted(made, key=lambda f: _figure_rank(f["name"])):
         png = next((f for f in item["files"] if f.endswith(".png")), None)
         pdf = next((f for f in item["files"] if f.endswith(".pdf")), None)
         if png is None or not (figures_dir / png).is_file():
@@ -132,11 +153,36 @@ def figures_section(figures_dir: Path, report_path: Path) -> str:
         if pdf:
             caption += f" ([PDF]({(rel / pdf).as_posix()}))"
         lines += [caption, ""]
-    skipped = sorted(log.get("skipped", []), key=lambda f: _figure_rank(f["name"]))
+    skipped = [f for f in log.get("skipped", []) if _is_multi(f["name"]) == multi]
+    skipped = sorted(skipped, key=lambda f: _figure_rank(f["name"]))
     if skipped:
         lines.append("Skipped figures:")
         lines += [f"- {s['name']}: {s['reason']}" for s in skipped]
         lines.append("")
+    return lines
+
+
+def figures_section(figures_dir: Path, report_path: Path) -> str:
+    lines = ["## Figures", ""]
+    figures = _figure_lines(figures_dir, report_path, multi=False)
+    if figures is None:
+        lines.append(f"No figures in {figures_dir} (run `python -m paper_figures figures` first).")
+        return "\n".join(lines) + "\n"
+    return "\n".join(lines + figures)
+
+
+def multi_agent_section(results: Results, figures_dir: Path, report_path: Path) -> str:
+    """The Multi-UAV section: the multi_agent figures and table, or why there are none."""
+    lines = ["## Multi-UAV", ""]
+    why = multi_agent_missing(results)
+    figures = _figure_lines(figures_dir, report_path, multi=True) or []
+    if why and not figures:
+        lines.append(f"No multi-UAV results: {why}.")
+        return "\n".join(lines) + "\n"
+    lines += figures
+    table = multi_markdown(results)
+    lines += ["### multi_agent table", ""]
+    lines.append(table if table is not None else f"No multi-UAV table: {why}.\n")
     return "\n".join(lines)
 
 
@@ -154,6 +200,7 @@ def build_report(results: Results, figures_dir: Path, path: Path | None = None) 
         "",
         provenance(results),
         figures_section(Path(figures_dir), path),
+        multi_agent_section(results, Path(figures_dir), path),
         "## Summary",
         "",
         markdown_table(SUMMARY_HEADER, summary_display_rows(summary_stats(results))),

@@ -82,6 +82,22 @@ TURN = OKABE_ITO["orange"]
 GOAL = OKABE_ITO["vermillion"]
 OBSTACLE = "#BBBBBB"
 
+# Multi-UAV episodes: one colour per UAV, in the order of the env's render palette (red, blue,
+# green, orange, purple, teal, ...) taken from Okabe-Ito; target areas in a light tint of it.
+UAV_COLOURS: tuple[str, ...] = (
+    OKABE_ITO["vermillion"],
+    OKABE_ITO["blue"],
+    OKABE_ITO["bluish_green"],
+    OKABE_ITO["orange"],
+    OKABE_ITO["reddish_purple"],
+    OKABE_ITO["sky_blue"],
+    OKABE_ITO["yellow"],
+    OKABE_ITO["black"],
+)
+AGENT_LINESTYLES: dict[int, str] = {1: ":", 2: "-", 3: "--", 4: "-.", 5: ":"}
+"""Line style of a multi-UAV run (label ``"<algorithm> n=<UAVs>"``) by its number of UAVs;
+its colour is its algorithm's."""
+
 RC: dict[str, object] = {
     "font.family": "DejaVu Sans",
     "font.size": 8,
@@ -115,6 +131,9 @@ SAVE_METADATA: dict[str, dict[str, None]] = {
 TRAIN_EPISODE = "training episode"
 RETURN = "return per episode"
 EVAL_SUCCESS = "evaluation success rate"
+INDIVIDUAL_SUCCESS = "individual success rate"
+TEAM_SUCCESS = "team success rate"
+COLLISION_RATE = "collision rate"
 POSITION_X = "x (m)"
 POSITION_Y = "y (m)"
 
@@ -136,19 +155,51 @@ def algo_name(label: str) -> str:
     return label.rsplit("/", 1)[-1]
 
 
+_AGENTS = re.compile(r"^(?P<base>.+) n=(?P<n>\d+)$")
+
+
+def split_agents(name: str) -> tuple[str, int | None]:
+    """``"HER-PDQN n=3"`` -> ``("HER-PDQN", 3)``; without `` n=<int>``: ``(name, None)``."""
+    found = _AGENTS.match(algo_name(name))
+    if found is None:
+        return algo_name(name), None
+    return found.group("base"), int(found.group("n"))
+
+
 def colour(name: str) -> str:
-    """Fixed colour of an algorithm name (a label's last component is used). Unknown names
-    get a palette colour from a CRC32 of the name, so it never depends on what else is
-    plotted."""
+    """Fixed colour of an algorithm name (a label's last component is used; a multi-UAV
+    ``"<algorithm> n=<UAVs>"`` gets its algorithm's). Unknown names get a palette colour from
+    a CRC32 of the name, so it never depends on what else is plotted."""
     name = algo_name(name)
     if name in ALGO_COLOURS:
         return ALGO_COLOURS[name]
+    base, n = split_agents(name)
+    if n is not None:
+        return colour(base)
     return _FALLBACK[zlib.crc32(name.encode()) % len(_FALLBACK)]
 
 
+def uav_colour(index: int) -> str:
+    """Colour of UAV ``index`` of a multi-UAV episode."""
+    return UAV_COLOURS[index % len(UAV_COLOURS)]
+
+
+def tint(colour_hex: str, amount: float = 0.75) -> tuple[float, float, float]:
+    """``colour_hex`` mixed with ``amount`` white (an opaque light tint)."""
+    from matplotlib.colors import to_rgb
+
+    r, g, b = to_rgb(colour_hex)
+    return (r + (1 - r) * amount, g + (1 - g) * amount, b + (1 - b) * amount)
+
+
 def linestyle(name: str) -> str:
-    """Solid for HER variants (and the m-sweep), dotted for Random, dashed otherwise."""
+    """Multi-UAV runs (``"<algorithm> n=<UAVs>"``): by UAV count (:data:`AGENT_LINESTYLES`,
+    n=2 solid, n=3 dashed). Otherwise solid for HER variants (and the m-sweep), dotted for
+    Random, dashed otherwise."""
     name = algo_name(name)
+    _, n = split_agents(name)
+    if n is not None:
+        return AGENT_LINESTYLES.get(n, ":")
     if name == "Random":
         return ":"
     if name.startswith("HER"):

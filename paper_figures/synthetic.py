@@ -61,13 +61,23 @@ def write_job(
     ended: str = "2026-01-01T00:10:00+00:00",
     done: bool = True,
     extra_manifest: dict[str, Any] | None = None,
+    team: Curve | None = None,
+    collision: Curve | None = None,
+    env_options: dict[str, Any] | None = None,
 ) -> Path:
     """Write one finished job; returns its folder. ``success(seed, episode)`` is the eval
     success rate after ``episode`` training episodes, ``returns(seed, episode)`` the training
     return of episode ``episode`` (default -100), ``steps(seed, episode)`` the eval mean steps
-    (default nan). Seeds in ``diverged`` are flagged from their last evaluation on."""
+    (default nan). Seeds in ``diverged`` are flagged from their last evaluation on.
+
+    With ``team`` (and ``collision``, default 0) the job has the multi-UAV format: eval.csv
+    adds ``team_success_rate`` and ``collision_rate`` (``team(seed, episode)``,
+    ``collision(seed, episode)``), train.csv adds ``team_success`` and ``collision_rate``
+    (the same curves at the training episode)."""
     returns = returns or (lambda s, e: -100.0)
     steps = steps or (lambda s, e: float("nan"))
+    multi = team is not None
+    collision = collision or (lambda s, e: 0.0)
     diverged = set(diverged)
     seeds = [int(s) for s in seeds]
     config = {
@@ -75,7 +85,7 @@ def write_job(
         "experiment": experiment,
         "label": label,
         "env": env,
-        "env_options": {},
+        "env_options": dict(env_options or {}),
         "algo": algo,
         "algo_config": {"her": {"strategy": her[0], "m": her[1]}} if her else {},
         "loop": {"episodes": episodes, "eval_every": eval_every},
@@ -85,20 +95,37 @@ def write_job(
     folder = root / "runs" / experiment / env_slug(env) / slug(label) / job
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "config.json").write_text(json.dumps(config, indent=2) + "\n")
-    train = ["member,seed,episode,return,success,length"]
+    if multi:
+        train = ["member,seed,episode,return,success,team_success,collision_rate,length"]
+    else:
+        train = ["member,seed,episode,return,success,length"]
     for member, seed in enumerate(seeds):
         for ep in range(episodes):
             r = float(returns(seed, ep))
-            train.append(f"{member},{seed},{ep},{_num(r)},{float(r > -100.0)},{_num(-r)}")
+            extra = ""
+            if multi:
+                assert team is not None
+                extra = f"{_num(float(team(seed, ep)))},{_num(float(collision(seed, ep)))},"
+            train.append(f"{member},{seed},{ep},{_num(r)},{float(r > -100.0)},{extra}{_num(-r)}")
     (folder / "train.csv").write_text("\n".join(train) + "\n")
     points = eval_episodes(episodes, eval_every)
-    rows = ["member,seed,episode,success_rate,mean_return,mean_steps,diverged"]
+    if multi:
+        rows = [
+            "member,seed,episode,success_rate,team_success_rate,collision_rate,mean_return,"
+            "mean_steps,diverged"
+        ]
+    else:
+        rows = ["member,seed,episode,success_rate,mean_return,mean_steps,diverged"]
     for member, seed in enumerate(seeds):
         for ep in points:
             flag = int(seed in diverged and ep == points[-1])
             sr = float(success(seed, ep))
+            extra = ""
+            if multi:
+                assert team is not None
+                extra = f"{_num(float(team(seed, ep)))},{_num(float(collision(seed, ep)))},"
             rows.append(
-                f"{member},{seed},{ep},{_num(sr)},{_num(-100.0 * (1 - sr))},"
+                f"{member},{seed},{ep},{_num(sr)},{extra}{_num(-100.0 * (1 - sr))},"
                 f"{_num(float(steps(seed, ep)))},{flag}"
             )
     (folder / "eval.csv").write_text("\n".join(rows) + "\n")
@@ -138,23 +165,12 @@ def write_references(root: Path, rows: Iterable[tuple[str, str, float, float]]) 
     return path
 
 
-def make_trajectory(
-    actions: Sequence[tuple[str, float]],
-    *,
-    name: str = "fig5",
-    env: str = "PAMDP/UAVNav-v0",
-    success: bool = True,
-    goal: tuple[float, float] = (80.0, 80.0),
-    heading: float = math.pi / 2,
-    obstacles: dict[str, list[list[float]]] | None = None,
-    experiment: str = "fig3",
-    label: str = "HER-PDQN",
-) -> dict[str, Any]:
-    """A trajectory document for ``actions`` (``("turn", rad/s^2)`` / ``("forward", m/s^2)``)
-    with the v0 kinematics: a turn adds its parameter to the turn rate (bounded by pi/2) and
-    the heading integrates it; forward changes the speed (bounded by [0, 3]) and resets the
-    turn rate; both then move by ``speed`` along the heading (dt = 1 s)."""
-    x, y, speed, rate = 0.0, 0.0, 0.0, 0.0
+def _fly(
+    actions: Sequence[tuple[str, float]], x: float, y: float, heading: float
+) -> list[dict[str, Any]]:
+    """Steps of ``actions`` from ``(x, y, heading)`` at rest with the v0 kinematics (see
+    :func:`make_trajectory`), ending with the end-state entry (``k`` null)."""
+    speed, rate = 0.0, 0.0
     steps: list[dict[str, Any]] = []
     for t, (action, param) in enumerate(actions):
         turn = action == "turn"
@@ -191,6 +207,26 @@ def make_trajectory(
             "param_unit": None,
         }
     )
+    return steps
+
+
+def make_trajectory(
+    actions: Sequence[tuple[str, float]],
+    *,
+    name: str = "fig5",
+    env: str = "PAMDP/UAVNav-v0",
+    success: bool = True,
+    goal: tuple[float, float] = (80.0, 80.0),
+    heading: float = math.pi / 2,
+    obstacles: dict[str, list[list[float]]] | None = None,
+    experiment: str = "fig3",
+    label: str = "HER-PDQN",
+) -> dict[str, Any]:
+    """A trajectory document for ``actions`` (``("turn", rad/s^2)`` / ``("forward", m/s^2)``)
+    with the v0 kinematics: a turn adds its parameter to the turn rate (bounded by pi/2) and
+    the heading integrates it; forward changes the speed (bounded by [0, 3]) and resets the
+    turn rate; both then move by ``speed`` along the heading (dt = 1 s)."""
+    steps = _fly(actions, 0.0, 0.0, heading)
     return {
         "name": name,
         "env": env,
@@ -205,6 +241,49 @@ def make_trajectory(
         "success": success,
         "length": len(actions),
         "steps": steps,
+    }
+
+
+UAVSpec = tuple[tuple[float, float], tuple[float, float], Sequence[tuple[str, float]], str]
+"""``(start, goal, actions, outcome)`` of one UAV; outcome "reached", "collided" or "timeout"."""
+
+
+def make_multi_trajectory(
+    uavs: Sequence[UAVSpec],
+    *,
+    label: str = "HER-PDQN n=3",
+    experiment: str = "multi_agent",
+    seed: int = 0,
+    heading: float = math.pi / 2,
+) -> dict[str, Any]:
+    """A multi-UAV joint-episode document (``trajectories/multi_<label>.json``, as
+    ``benchmark rollouts`` writes it); each UAV flies its ``actions`` from ``start`` facing
+    ``heading`` with the v0 kinematics; its outcome sets ``success`` / ``collided``."""
+    docs = []
+    for j, (start, goal, actions, outcome) in enumerate(uavs):
+        steps = _fly(actions, float(start[0]), float(start[1]), heading)
+        docs.append(
+            {
+                "agent": f"uav_{j}",
+                "goal": [float(goal[0]), float(goal[1])],
+                "success": outcome == "reached",
+                "collided": outcome == "collided",
+                "length": len(steps) - 1,
+                "steps": steps,
+            }
+        )
+    return {
+        "name": f"multi_{slug(label)}",
+        "env": "multi_uav_nav_v0",
+        "experiment": experiment,
+        "label": label,
+        "seed": seed,
+        "n_agents": len(docs),
+        "field_half_size": 100.0,
+        "goal_radius": 10.0,
+        "collision_distance": 5.0,
+        "team_success": all(u["success"] for u in docs),
+        "uavs": docs,
     }
 
 
@@ -303,4 +382,89 @@ def paper_like_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
             success=False,
         ),
     )
+    return root
+
+
+MULTI_ENV = "multi_uav_nav_v0"
+MULTI_RUNS: tuple[tuple[str, str, int, float, float, float, tuple[int, ...]], ...] = (
+    # label, algo, n_agents, individual base, team base, collision base, diverged seeds
+    ("HER-PDQN n=2", "pdqn", 2, 0.9, 0.8, 0.0, ()),
+    ("HER-PDQN n=3", "pdqn", 3, 0.8, 0.6, 0.1, ()),
+    ("HER-MP-DQN n=2", "mpdqn", 2, 0.85, 0.7, 0.05, ()),
+    ("HER-MP-DQN n=3", "mpdqn", 3, 0.7, 0.5, 0.15, (2,)),
+    ("Random n=2", "random", 2, 0.1, 0.0, 0.3, ()),
+    ("Random n=3", "random", 3, 0.05, 0.0, 0.4, ()),
+)
+"""The runs of :func:`multi_agent_store`."""
+
+
+def multi_final(base_ind: float, base_team: float, base_coll: float, seed: int):
+    """Final ``(individual, team, collision)`` of a :data:`MULTI_RUNS` run's seed:
+    individual ``base - 0.05 seed``, team ``base - 0.1 seed`` (floored at 0), collision
+    ``base + 0.02 seed^2``."""
+    return (
+        max(0.0, base_ind - 0.05 * seed),
+        max(0.0, base_team - 0.1 * seed),
+        base_coll + 0.02 * seed * seed,
+    )
+
+
+def multi_agent_store(
+    root: Path, seeds: Sequence[int] = (0, 1, 2), trajectories: bool = True
+) -> Path:
+    """Experiment ``multi_agent`` on ``multi_uav_nav_v0`` with the six runs of
+    :data:`MULTI_RUNS` (20 episodes, eval every 10): each eval metric is 0 at episode 0 and
+    its :func:`multi_final` value from episode 10 on; the training return of seed s is
+    ``-50 - s`` (final training return ``-50 - mean(s)``). HER-MP-DQN n=3 seed 2 diverged.
+    With ``trajectories``: ``multi_HER-PDQN_n=2.json`` (uav_0 reaches its goal in 18 steps,
+    uav_1 circles until the 100-step timeout) and ``multi_HER-PDQN_n=3.json`` (uav_0 reaches
+    its goal in 18 steps, uav_1 and uav_2 fly head-on into each other and collide after 9
+    steps). Eval mean steps 30 + seed. No references (there is no scripted multi-UAV
+    controller)."""
+    for label, algo, n, ind, team, coll, diverged in MULTI_RUNS:
+
+        def value(i: int, ind=ind, team=team, coll=coll):
+            return lambda s, e: 0.0 if e == 0 else multi_final(ind, team, coll, s)[i]
+
+        write_job(
+            root,
+            "multi_agent",
+            MULTI_ENV,
+            label,
+            seeds,
+            success=value(0),
+            team=value(1),
+            collision=value(2),
+            returns=lambda s, e: -50.0 - s,
+            steps=lambda s, e: 30.0 + s,
+            algo=algo,
+            her=None if algo == "random" else ("future", 4),
+            diverged=diverged,
+            env_options={"n_agents": n},
+        )
+    if trajectories:
+        fwd = [("forward", 1.0)]
+        loiter = [("forward", 1.0), ("turn", 0.15)] + [("turn", 0.0)] * 98
+        write_trajectory(
+            root,
+            make_multi_trajectory(
+                [
+                    ((25.0, 0.0), (25.0, 60.0), fwd * 18, "reached"),
+                    ((-25.0, 0.0), (-25.0, -60.0), loiter, "timeout"),
+                ],
+                label="HER-PDQN n=2",
+            ),
+        )
+        half_turns = [("turn", math.pi / 2)] * 2  # at rest: face down (-y)
+        write_trajectory(
+            root,
+            make_multi_trajectory(
+                [
+                    ((25.0, 0.0), (25.0, 60.0), fwd * 18, "reached"),
+                    ((-12.5, 21.7), (-40.0, -70.0), half_turns + fwd * 7, "collided"),
+                    ((-12.5, -21.7), (-40.0, 70.0), fwd * 9, "collided"),
+                ],
+                label="HER-PDQN n=3",
+            ),
+        )
     return root

@@ -12,7 +12,14 @@ success mean +- std (ddof = 0, non-diverged seeds), its IQM with a 95 % stratifi
 interval (2000 resamples), episodes until the mean curve first reaches 90 % success, final
 training return (mean of each seed's last 10 training episodes, mean over seeds), mean steps
 to goal at the final evaluation and its ratio to the scripted controller's, and wall time per
-seed (manifest ``wall_s`` / seeds in the job, averaged over the run's jobs).
+seed (manifest ``wall_s`` / seeds in the job, averaged over the run's jobs). Multi-UAV runs
+appear with their individual success as the final success and ``-`` as the steps ratio (there
+is no scripted multi-UAV controller).
+
+Multi-UAV table (``<results>/tables/multi_agent.{md,csv}``, only if experiment ``multi_agent``
+has finished jobs): one row per run, sorted by n_agents then run, with team success,
+individual success and collision rate at the final evaluation (mean +- std over the
+non-diverged seeds) and the final training return.
 """
 
 from __future__ import annotations
@@ -28,8 +35,8 @@ from pathlib import Path
 from typing import Any
 
 from paper_figures import metrics, stats
-from paper_figures.load import Results, View, experiments, select
-from paper_figures.metrics import RunStats
+from paper_figures.load import MULTI_AGENT, Results, View, experiments, select
+from paper_figures.metrics import MultiRunStats, RunStats
 
 SUMMARY_COLUMNS = [
     "experiment",
@@ -52,6 +59,8 @@ SUMMARY_COLUMNS = [
 ]
 
 NOT_REACHED = "not reached"
+NO_REFERENCE = "-"
+"""Steps ratio of a run whose env has no scripted reference (e.g. multi-UAV)."""
 
 
 # ----------------------------------------------------------------------------- formatting
@@ -176,6 +185,8 @@ def summary_display_rows(stats_list: Sequence[RunStats]) -> list[list[str]]:
         steps = fmt(s.final_mean_steps, 1)
         if math.isfinite(s.steps_ratio):
             steps += f" ({fmt(s.steps_ratio, 2)}×)"
+        elif not math.isfinite(s.scripted_steps):
+            steps += f" ({NO_REFERENCE})"
         rows.append(
             [
                 s.experiment,
@@ -203,7 +214,9 @@ SUMMARY_NOTES = (
     "per interval). Episodes to 90%: first evaluation at which the mean success over seeds is "
     ">= 0.9. Final return: mean over seeds of each seed's mean training return in its last "
     "10 episodes. Steps to goal: mean over seeds of the final evaluation's mean steps of the "
-    "successful episodes, with its ratio to the scripted controller's (references.csv). "
+    "successful episodes, with its ratio to the scripted controller's (references.csv; "
+    f"'{NO_REFERENCE}' where the env has none, e.g. multi_uav_nav_v0, whose final success is "
+    "the individual success: the fraction of UAVs that reached their own goal). "
     "Wall s / seed: manifest wall_s divided by the seeds of the job, averaged over the run's "
     "jobs. Diverged seeds are counted, never averaged in."
 )
@@ -539,7 +552,145 @@ def write_claims(results: Results, out_dir: Path) -> list[Path]:
     ]
 
 
+# ------------------------------------------------------------------------------ multi-UAV
+MULTI_COLUMNS = [
+    "run",
+    "env",
+    "n_agents",
+    "episodes",
+    "seeds",
+    "diverged",
+    "team_success_mean",
+    "team_success_std",
+    "success_mean",
+    "success_std",
+    "collision_rate_mean",
+    "collision_rate_std",
+    "final_train_return",
+]
+MULTI_HEADER = [
+    "run",
+    "UAVs",
+    "episodes",
+    "seeds",
+    "diverged",
+    "team success (mean ± std)",
+    "individual success (mean ± std)",
+    "collision rate (mean ± std)",
+    "final return",
+]
+MULTI_NOTES = (
+    "Final evaluation of each seed (greedy policy, 20 fixed joint evaluation episodes): team "
+    "success = fraction of the episodes in which every UAV reached its own goal; individual "
+    "success = fraction of UAVs that reached their own goal; collision rate = fraction of UAVs "
+    "that collided with another UAV. Mean ± population std (ddof = 0) over the non-diverged "
+    "seeds; diverged seeds are counted, never averaged in. Final return: mean over seeds of "
+    "each seed's mean training return per UAV in its last 10 episodes. Rows sorted by the "
+    "number of UAVs, then run. No scripted multi-UAV controller exists, so nothing is "
+    "normalised."
+)
+
+
+def multi_agent_view(results: Results) -> View | None:
+    """The runs of experiment ``multi_agent`` (or ``multi_agent/...`` runs of an including
+    experiment), None if there are none."""
+    return select(results, MULTI_AGENT)
+
+
+def multi_agent_missing(results: Results) -> str | None:
+    """Why the multi-UAV table and figures cannot be made, or None if they can."""
+    if multi_agent_view(results) is None:
+        return f"experiment '{MULTI_AGENT}' has no finished jobs"
+    return None
+
+
+def multi_stats(results: Results) -> list[MultiRunStats]:
+    view = multi_agent_view(results)
+    return [] if view is None else metrics.all_multi_run_stats(view)
+
+
+def _n(x: float, missing: str) -> str:
+    return str(int(x)) if math.isfinite(x) else missing
+
+
+def multi_csv_rows(stats_list: Sequence[MultiRunStats]) -> list[list[str]]:
+    return [
+        [
+            s.label,
+            env_name(s.env),
+            _n(s.n_agents, ""),
+            str(s.episodes),
+            str(s.seeds),
+            str(s.diverged),
+            fmt(s.team_mean, 4, ""),
+            fmt(s.team_std, 4, ""),
+            fmt(s.individual_mean, 4, ""),
+            fmt(s.individual_std, 4, ""),
+            fmt(s.collision_mean, 4, ""),
+            fmt(s.collision_std, 4, ""),
+            fmt(s.final_train_return, 2, ""),
+        ]
+        for s in stats_list
+    ]
+
+
+def _pm(mean: float, std: float) -> str:
+    return f"{fmt(mean, 3)} ± {fmt(std, 3)}" if math.isfinite(mean) else "n/a"
+
+
+def multi_display_rows(stats_list: Sequence[MultiRunStats]) -> list[list[str]]:
+    return [
+        [
+            s.display,
+            _n(s.n_agents, "n/a"),
+            str(s.episodes),
+            str(s.seeds),
+            str(s.diverged),
+            _pm(s.team_mean, s.team_std),
+            _pm(s.individual_mean, s.individual_std),
+            _pm(s.collision_mean, s.collision_std),
+            fmt(s.final_train_return, 1),
+        ]
+        for s in stats_list
+    ]
+
+
+def multi_markdown(results: Results) -> str | None:
+    """The multi-UAV table (markdown, without title) and its notes; None without data."""
+    view = multi_agent_view(results)
+    if view is None:
+        return None
+    stats_list = metrics.all_multi_run_stats(view)
+    envs = ", ".join(env_name(e) for e in view.envs())
+    source = f" Data: {view.note}." if view.note else ""
+    return (
+        f"Experiment `{MULTI_AGENT}` on {envs}.{source}\n\n"
+        + markdown_table(MULTI_HEADER, multi_display_rows(stats_list))
+        + "\n"
+        + MULTI_NOTES
+        + "\n"
+    )
+
+
+def write_multi_agent(results: Results, out_dir: Path) -> list[Path]:
+    """``multi_agent.{md,csv}`` in ``out_dir``; nothing (``[]``) without multi-UAV runs."""
+    body = multi_markdown(results)
+    if body is None:
+        return []
+    rows = multi_csv_rows(multi_stats(results))
+    return [
+        write_text(out_dir / "multi_agent.md", "# Multi-UAV\n\n" + body),
+        write_text(out_dir / "multi_agent.csv", csv_text(MULTI_COLUMNS, rows)),
+    ]
+
+
 def write_tables(results: Results, out_dir: Path | None = None) -> list[Path]:
-    """Write summary and claims tables into ``out_dir`` (default ``<results>/tables``)."""
+    """Write summary and claims tables, and the multi-UAV table if experiment ``multi_agent``
+    has results (see :func:`multi_agent_missing`), into ``out_dir`` (default
+    ``<results>/tables``)."""
     out_dir = Path(out_dir) if out_dir is not None else results.root / "tables"
-    return write_summary(results, out_dir) + write_claims(results, out_dir)
+    return (
+        write_summary(results, out_dir)
+        + write_claims(results, out_dir)
+        + write_multi_agent(results, out_dir)
+    )

@@ -8,11 +8,13 @@ from pathlib import Path
 import matplotlib
 import matplotlib.image as mpimg
 import pytest
+from matplotlib.patches import Circle
+from matplotlib.quiver import Quiver
 
 from paper_figures import figures, style
 from paper_figures.__main__ import main
 from paper_figures.load import load_results
-from paper_figures.synthetic import paper_like_store, write_job
+from paper_figures.synthetic import multi_agent_store, paper_like_store, write_job
 
 ENV = "PAMDP/UAVNav-v0"
 
@@ -130,3 +132,127 @@ def test_style_colours_and_order_are_fixed() -> None:
         "Random",
     ]
     assert style.png_size(style.SINGLE_COLUMN, 3.5) == (1050, 1050)
+
+
+# --------------------------------------------------------------------------- multi-UAV
+MULTI_EXPECTED = {
+    "multi_agent_curves": (style.DOUBLE_COLUMN, 2.8),
+    "multi_agent_episode_HER-PDQN_n=2": (style.SINGLE_COLUMN, 4.2),
+    "multi_agent_episode_HER-PDQN_n=3": (style.SINGLE_COLUMN, 4.2),
+}
+
+
+@pytest.fixture(scope="module")
+def multi_built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, figures.FigureLog]:
+    root = multi_agent_store(tmp_path_factory.mktemp("mstore") / "results")
+    out = tmp_path_factory.mktemp("mfigs")
+    log = figures.build_figures(load_results(root), out, verbose=False)
+    return root, out, log
+
+
+def test_multi_agent_figures_are_written_as_png_and_pdf_of_the_expected_size(
+    multi_built,
+) -> None:
+    _, out, log = multi_built
+    assert [f["name"] for f in log.made] == list(MULTI_EXPECTED)  # no curves_multi_agent
+    skipped = {s["name"]: s["reason"] for s in log.skipped}
+    assert list(skipped) == ["fig3", "fig4", "fig5", "aggregate_multi_agent"]
+    assert "no scripted or random reference" in skipped["aggregate_multi_agent"]
+    for name, (width, height) in MULTI_EXPECTED.items():
+        png, pdf = out / f"{name}.png", out / f"{name}.pdf"
+        assert png.stat().st_size > 1000 and pdf.stat().st_size > 1000, name
+        assert pdf.read_bytes().startswith(b"%PDF"), name
+        image = mpimg.imread(png)
+        assert image.shape[:2] == style.png_size(width, height), name
+        assert image[..., :3].std() > 0.01, f"{name} is blank"
+    doc = json.loads((out / "figures.json").read_text())
+    assert [f["name"] for f in doc["figures"]] == list(MULTI_EXPECTED)
+
+
+def test_multi_agent_captions_state_style_and_outcomes(multi_built) -> None:
+    _, out, _ = multi_built
+    doc = json.loads((out / "figures.json").read_text())
+    captions = {f["name"]: f["caption"] for f in doc["figures"]}
+    curves = captions["multi_agent_curves"]
+    assert "Colour by algorithm" in curves and "n=2 solid, n=3 dashed" in curves
+    assert "HER-MP-DQN n=3: 2" in curves  # one diverged seed excluded
+    assert "Diverged seeds (excluded): HER-MP-DQN n=3 on multi_uav_nav_v0: 1." in curves
+    three = captions["multi_agent_episode_HER-PDQN_n=3"]
+    assert "uav_0 reached its goal in 18 steps" in three
+    assert "uav_1 collided after 9 steps; uav_2 collided after 9 steps" in three
+    assert "team success: no" in three and "heading every 5 steps" in three
+    assert "uav_1 timed out after 100 steps" in captions["multi_agent_episode_HER-PDQN_n=2"]
+
+
+def test_multi_agent_figures_are_byte_identical(multi_built, tmp_path: Path) -> None:
+    root, first, _ = multi_built
+    results = load_results(root)
+    figures.multi_agent_curves(results, tmp_path)
+    figures.multi_episode_figure(results, tmp_path, "multi_HER-PDQN_n=3")
+    for name in ("multi_agent_curves", "multi_agent_episode_HER-PDQN_n=3"):
+        for ext in ("png", "pdf"):
+            path = f"{name}.{ext}"
+            assert (tmp_path / path).read_bytes() == (first / path).read_bytes(), path
+
+
+def test_multi_episode_draws_per_uav_colours_crosses_and_sparse_headings(multi_built) -> None:
+    root, _, _ = multi_built
+    doc = load_results(root).multi_trajectories["multi_HER-PDQN_n=3"]
+    with matplotlib.rc_context(style.RC):
+        fig = style.figure(style.SINGLE_COLUMN, 4.2)
+        ax = fig.subplots()
+        figures.draw_multi_episode(ax, doc)
+    crosses = [line for line in ax.lines if line.get_marker() == "X"]
+    assert len(crosses) == 2  # uav_1 and uav_2 collided, uav_0 did not
+    assert {c.get_color() for c in crosses} == {style.uav_colour(1), style.uav_colour(2)}
+    assert {tuple(c.get_xydata()[0]) for c in crosses} == {
+        (doc["uavs"][j]["steps"][-1]["x"], doc["uavs"][j]["steps"][-1]["y"]) for j in (1, 2)
+    }
+    # heading arrows every 5 steps: 19, 10, 10 states -> 4, 2, 2 arrows
+    arrows = [q.N for q in ax.collections if isinstance(q, Quiver)]
+    assert arrows == [4, 2, 2]
+    discs = [p for p in ax.patches if isinstance(p, Circle)]
+    assert [tuple(d.get_facecolor()[:3]) for d in discs] == [
+        pytest.approx(style.tint(style.uav_colour(j))) for j in range(3)
+    ]
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend[:3] == [
+        "uav_0: reached (18 steps)",
+        "uav_1: collided (9 steps)",
+        "uav_2: collided (9 steps)",
+    ]
+    assert figures.uav_outcome(doc["uavs"][0], 100.0) == "reached"
+    timeout = {"success": False, "collided": False, "steps": [{"x": 0.0, "y": 0.0}]}
+    assert figures.uav_outcome(timeout, 100.0) == "timeout"
+
+
+def test_multi_agent_skips_are_stated(tmp_path: Path, capsys) -> None:
+    root = multi_agent_store(tmp_path / "r", trajectories=False)
+    out = tmp_path / "figs"
+    assert main(["figures", "--results", str(root), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "skipped multi_agent_episode: no trajectories/multi_*.json" in printed
+    doc = json.loads((out / "figures.json").read_text())
+    assert {s["name"] for s in doc["skipped"]} >= {"multi_agent_episode", "aggregate_multi_agent"}
+    assert [f["name"] for f in doc["figures"]] == ["multi_agent_curves"]
+    assert not list(out.glob("multi_agent_episode*"))
+    # no multi_agent at all: nothing multi-UAV is drawn, and the reason is printed
+    single = tmp_path / "single"
+    write_job(single, "quick", ENV, "fig3/HER-PDQN", [0], success=lambda s, e: e / 20)
+    log = figures.build_figures(load_results(single), tmp_path / "f2")
+    assert "skipped multi-UAV figures: experiment 'multi_agent' has no finished jobs" in (
+        capsys.readouterr().out
+    )
+    assert not [f for f in log.made if f["name"].startswith("multi_agent")]
+
+
+def test_multi_uav_runs_take_their_algorithm_colour_and_a_style_per_uav_count() -> None:
+    assert style.colour("HER-PDQN n=3") == style.colour("HER-PDQN n=2") == style.OKABE_ITO["blue"]
+    assert style.colour("HER-MP-DQN n=2") == style.colour("HER-MP-DQN")
+    assert style.colour("Random n=3") == style.GREY
+    assert style.linestyle("HER-PDQN n=2") == style.linestyle("Random n=2") == "-"
+    assert style.linestyle("HER-MP-DQN n=3") == style.linestyle("Random n=3") == "--"
+    assert style.split_agents("multi/HER-PDQN n=3") == ("HER-PDQN", 3)
+    assert style.split_agents("HER-PDQN m=4") == ("HER-PDQN m=4", None)
+    labels = ["Random n=2", "HER-MP-DQN n=2", "HER-PDQN n=2"]
+    assert style.sort_labels(labels) == ["HER-PDQN n=2", "HER-MP-DQN n=2", "Random n=2"]

@@ -14,7 +14,14 @@ import pytest
 
 from paper_figures.__main__ import main
 from paper_figures.load import ResultsError, load_results
-from paper_figures.synthetic import make_trajectory, paper_like_store, write_job, write_trajectory
+from paper_figures.synthetic import (
+    make_multi_trajectory,
+    make_trajectory,
+    multi_agent_store,
+    paper_like_store,
+    write_job,
+    write_trajectory,
+)
 from paper_figures.tables import (
     NOT_REPRODUCED,
     REPRODUCED,
@@ -416,3 +423,197 @@ def test_readme_sections_are_filled_from_the_tables(store: Path, tmp_path: Path)
     once = readme.read_text()
     update_readme(store, readme)
     assert readme.read_text() == once  # idempotent
+
+
+# --------------------------------------------------------------------------- multi-UAV
+MULTI_ENV = "multi_uav_nav_v0"
+
+
+@pytest.fixture
+def multi_store(tmp_path: Path) -> Path:
+    return multi_agent_store(tmp_path / "results", SEEDS, trajectories=False)
+
+
+def multi_rows(root: Path) -> list[dict[str, str]]:
+    write_tables(load_results(root))
+    with open(root / "tables" / "multi_agent.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_multi_agent_table_values_equal_hand_computed(multi_store: Path) -> None:
+    rows = multi_rows(multi_store)
+    # sorted by n_agents, then run order (HER-PDQN, HER-MP-DQN, Random)
+    assert [(r["n_agents"], r["run"]) for r in rows] == [
+        ("2", "HER-PDQN n=2"),
+        ("2", "HER-MP-DQN n=2"),
+        ("2", "Random n=2"),
+        ("3", "HER-PDQN n=3"),
+        ("3", "HER-MP-DQN n=3"),
+        ("3", "Random n=3"),
+    ]
+    her = rows[0]
+    # seeds 0, 1, 2: team 0.8 - 0.1 s, individual 0.9 - 0.05 s, collision 0.02 s^2
+    assert her["env"] == MULTI_ENV and her["seeds"] == "3" and her["diverged"] == "0"
+    assert her["episodes"] == "20"
+    assert (her["team_success_mean"], her["team_success_std"]) == ("0.7000", "0.0816")
+    assert (her["success_mean"], her["success_std"]) == ("0.8500", "0.0408")
+    collisions = np.array([0.0, 0.02, 0.08])
+    assert her["collision_rate_mean"] == "0.0333"
+    assert her["collision_rate_std"] == f"{collisions.std(ddof=0):.4f}" == "0.0340"
+    assert her["final_train_return"] == "-51.00"  # -50 - seed, mean over seeds 0, 1, 2
+    # HER-MP-DQN n=3: seed 2 diverged, so seeds 0, 1 only: team 0.5, 0.4; individual
+    # 0.7, 0.65; collision 0.15, 0.17; return -50, -51
+    mp = rows[4]
+    assert mp["seeds"] == "3" and mp["diverged"] == "1"
+    assert (mp["team_success_mean"], mp["team_success_std"]) == ("0.4500", "0.0500")
+    assert (mp["success_mean"], mp["success_std"]) == ("0.6750", "0.0250")
+    assert (mp["collision_rate_mean"], mp["collision_rate_std"]) == ("0.1600", "0.0100")
+    assert mp["final_train_return"] == "-50.50"
+    # Random n=3: team 0 for every seed; individual max(0, 0.05 - 0.05 s) = 0.05, 0, 0
+    rnd = rows[5]
+    assert (rnd["team_success_mean"], rnd["team_success_std"]) == ("0.0000", "0.0000")
+    assert rnd["success_mean"] == "0.0167" and rnd["success_std"] == "0.0236"
+    md = (multi_store / "tables" / "multi_agent.md").read_text()
+    assert md.startswith("# Multi-UAV\n")
+    assert (
+        "| HER-MP-DQN n=3 | 3 | 20 | 3 | 1 | 0.450 ± 0.050 | 0.675 ± 0.025 | 0.160 ± 0.010 |" in md
+    )
+    assert "| HER-PDQN n=2 | 2 | 20 | 3 | 0 | 0.700 ± 0.082 | 0.850 ± 0.041 | 0.033 ± 0.034 |" in md
+
+
+def test_multi_agent_n_agents_comes_from_the_config(tmp_path: Path) -> None:
+    root = tmp_path / "r"
+    for label, n in (("A", 4), ("B", 2)):  # no "n=" in the labels
+        write_job(
+            root, "multi_agent", MULTI_ENV, label, [0], success=lambda s, e: 0.5,
+            team=lambda s, e: 0.25, env_options={"n_agents": n},
+        )  # fmt: skip
+    rows = multi_rows(root)
+    assert [(r["run"], r["n_agents"]) for r in rows] == [("B", "2"), ("A", "4")]
+    assert rows[0]["team_success_mean"] == "0.2500" and rows[0]["collision_rate_mean"] == "0.0000"
+
+
+def test_multi_agent_table_is_byte_identical_across_runs_and_locations(
+    multi_store: Path, tmp_path: Path
+) -> None:
+    names = ["multi_agent.md", "multi_agent.csv"]
+    write_tables(load_results(multi_store))
+    first = {n: (multi_store / "tables" / n).read_bytes() for n in names}
+    write_tables(load_results(multi_store))
+    assert {n: (multi_store / "tables" / n).read_bytes() for n in names} == first
+    copy = tmp_path / "elsewhere"
+    shutil.copytree(multi_store / "runs", copy / "runs")
+    write_tables(load_results(copy))
+    assert {n: (copy / "tables" / n).read_bytes() for n in names} == first
+    assert all(first[n].endswith(b"\n") and not first[n].endswith(b"\n\n") for n in names)
+
+
+def test_summary_and_claims_work_with_multi_agent_rows(store: Path) -> None:
+    multi_agent_store(store, SEEDS, trajectories=False)  # no references row for its env
+    rows = summary_rows(store)
+    her = rows[("multi_agent", MULTI_ENV, "HER-PDQN n=2")]
+    assert her["final_success_mean"] == "0.8500"  # the individual success
+    assert her["final_mean_steps"] == "31.00"  # 30 + seed
+    assert her["scripted_mean_steps"] == "" and her["steps_ratio"] == ""
+    assert len([k for k in rows if k[0] == "multi_agent"]) == 6
+    md = (store / "tables" / "summary.md").read_text()
+    assert "| multi_agent | multi_uav_nav_v0 | HER-PDQN n=2 | 20 | 3 | 0 | 0.850 ± 0.041 |" in md
+    assert "| 31.0 (-) |" in md  # no scripted multi-UAV reference
+    assert "31.0 (1.24×)" in md  # single-UAV rows keep their ratio
+    assert set(verdicts(store).values()) == {REPRODUCED}
+
+
+def test_missing_multi_agent_is_skipped_with_a_message_and_no_table(
+    store: Path, tmp_path: Path, capsys
+) -> None:
+    assert main(["tables", "--results", str(store)]) == 0
+    assert "skipped multi_agent table: experiment 'multi_agent' has no finished jobs" in (
+        capsys.readouterr().out
+    )
+    assert not (store / "tables" / "multi_agent.md").exists()
+    assert not (store / "tables" / "multi_agent.csv").exists()
+    assert (store / "tables" / "summary.md").is_file()
+    out = tmp_path / "figs"
+    out.mkdir()
+    assert main(["report", "--results", str(store), "--out", str(out)]) == 0
+    report = (store / "report.md").read_text()
+    assert (
+        "## Multi-UAV\n\nNo multi-UAV results: experiment 'multi_agent' has no finished jobs."
+        in (report)
+    )
+
+
+def test_report_has_a_multi_uav_section_with_figures_and_table(
+    multi_store: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "figs"
+    out.mkdir()
+    (out / "multi_agent_curves.png").write_bytes(b"png")
+    (out / "fig5.png").write_bytes(b"png")
+    (out / "figures.json").write_text(
+        '{"figures": [{"name": "multi_agent_curves", "files": ["multi_agent_curves.png"], '
+        '"caption": "CM"}, {"name": "fig5", "files": ["fig5.png"], "caption": "C5"}], '
+        '"skipped": [{"name": "multi_agent_episode", "reason": "no trajectories"}]}'
+    )
+    assert main(["report", "--results", str(multi_store), "--out", str(out)]) == 0
+    report = (multi_store / "report.md").read_text()
+    figures, multi = report.split("## Multi-UAV")
+    multi, _ = multi.split("## Summary")
+    assert "![fig5](../figs/fig5.png)" in figures and "multi_agent_curves" not in figures
+    assert "![multi_agent_curves](../figs/multi_agent_curves.png)" in multi
+    assert "- multi_agent_episode: no trajectories" in multi
+    assert "| HER-MP-DQN n=3 | 3 | 20 | 3 | 1 | 0.450 ± 0.050 |" in multi
+    assert (multi_store / "tables" / "multi_agent.csv").is_file()
+
+
+def test_multi_trajectories_load_apart_from_single_ones(multi_store: Path) -> None:
+    multi_agent_store(multi_store, SEEDS)  # + the two multi trajectories
+    write_trajectory(multi_store, make_trajectory([("forward", 1.0)] * 3))
+    bad = make_multi_trajectory([((0.0, 0.0), (0.0, 50.0), [("forward", 1.0)], "reached")])
+    del bad["uavs"][0]["steps"]
+    bad["name"] = "multi_broken"
+    write_trajectory(multi_store, bad)
+    results = load_results(multi_store)
+    assert sorted(results.multi_trajectories) == ["multi_HER-PDQN_n=2", "multi_HER-PDQN_n=3"]
+    assert sorted(results.trajectories) == ["fig5"]
+    (warning,) = results.warnings
+    assert (
+        "trajectory ignored" in warning and "multi_broken.json: uavs[0] lacks ['steps']" in warning
+    )
+    doc = results.multi_trajectories["multi_HER-PDQN_n=3"]
+    assert doc["n_agents"] == 3 and doc["team_success"] is False
+    assert [u["collided"] for u in doc["uavs"]] == [False, True, True]
+
+
+def test_readme_multi_agent_section(multi_store: Path, tmp_path: Path) -> None:
+    from paper_figures.readme import SECTIONS, update_readme
+
+    assert SECTIONS == ("claims", "summary", "multi_agent", "reproduce")
+    template = (
+        "<!-- reproduce:start -->\n<!-- reproduce:end -->\n"
+        "<!-- multi_agent:start -->\nstale\n<!-- multi_agent:end -->\n"
+        "<!-- summary:start -->\n<!-- summary:end -->\n"
+        "<!-- claims:start -->\n<!-- claims:end -->\n"
+    )
+    readme = tmp_path / "README.md"
+    readme.write_text(template)
+    write_tables(load_results(multi_store))  # only multi_agent: the summary must not show it
+    assert update_readme(multi_store, readme) == ["claims", "summary", "multi_agent", "reproduce"]
+    text = readme.read_text()
+    multi = text.split("<!-- multi_agent:start -->")[1].split("<!-- multi_agent:end -->")[0]
+    summary = text.split("<!-- summary:start -->")[1].split("<!-- summary:end -->")[0]
+    assert "stale" not in text and "# Multi-UAV" not in multi
+    assert "| HER-MP-DQN n=3 | 3 | 20 | 3 | 1 | 0.450 ± 0.050 | 0.675 ± 0.025 |" in multi
+    assert "team success (mean ± std)" in multi and "results/tables/multi_agent.md" in multi
+    assert "n=2" not in summary and "multi_agent" not in summary
+    once = readme.read_text()
+    update_readme(multi_store, readme)
+    assert readme.read_text() == once  # idempotent
+
+    # no multi_agent results: a note instead of the table; summary from fig3/fig4
+    store = paper_like_store(tmp_path / "single" / "results", SEEDS)
+    write_tables(load_results(store))
+    readme.write_text(template)
+    update_readme(store, readme)
+    text = readme.read_text()
+    assert "No `multi_agent` results yet" in text and "| HER-PDQN |" in text

@@ -19,6 +19,9 @@ import pandas as pd
 
 SECTIONS = ("claims", "summary", "multi_agent", "reproduce")
 SUMMARY_EXPERIMENTS = ("fig3", "fig4", "baselines")
+REPRODUCE_EXPERIMENTS = ("fig3", "fig4", "obstacles", "baselines", "multi_agent")
+"""What ``make reproduce`` trains (the Makefile's EXPERIMENTS); other experiments in the
+results root (e.g. a sweep) are left out of the README's cost table."""
 """Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``);
 if none of them has results, every experiment but ``multi_agent`` is shown."""
 MULTI_AGENT = "multi_agent"
@@ -74,6 +77,8 @@ def reproduce_section(root: Path) -> str:
     rows = {}
     for manifest_path in sorted(root.glob("runs/*/*/*/*/manifest.json")):
         m = json.loads(manifest_path.read_text())
+        if m["experiment"] not in REPRODUCE_EXPERIMENTS:
+            continue
         config = json.loads((manifest_path.parent / "config.json").read_text())
         r = rows.setdefault(m["experiment"], {"jobs": 0, "copied": 0, "seed_eps": 0, "wall": 0.0})
         r["jobs"] += 1

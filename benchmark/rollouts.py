@@ -286,14 +286,17 @@ def _state_of(task: Any, j: int, t: int) -> dict[str, Any]:
 def write_joint_trajectories(root: Path) -> list[Path]:
     """``trajectories/multi_<label>.json`` for every learning run of ``multi_agent``."""
     written = []
-    for folder in sorted((root / "runs" / "multi_agent").glob("*/*")):
+    source = root / "runs" / "multi_agent"
+    if not source.exists():  # the quick experiment's multi-UAV runs
+        source = root / "runs" / "quick"
+    for folder in sorted(source.glob("multi_uav_nav_v0/*")):
         configs = sorted(folder.glob("*/config.json"))
         if not configs:
             continue
         config = json.loads(configs[0].read_text())
         if config["algo"] == "random":
             continue
-        policy = _first_policy(root, "multi_agent", config["env"], config["label"])
+        policy = _first_policy(root, source.name, config["env"], config["label"])
         if policy is not None:
             traj = joint_trajectory(policy, 0)
             written.append(_write_json(root, f"multi_{slug(config['label'])}", traj))

@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from benchmark.summary import final_evaluations
+
 THRESHOLDS = Path(__file__).parent / "thresholds.toml"
 MARKER = ".regression-folder"
 """Written into the folder ``make regression`` owns; only such a folder is ever emptied."""
@@ -91,19 +93,12 @@ def load_thresholds(path: str | Path = THRESHOLDS) -> list[Threshold]:
 def measured_success(results: str | Path, experiment: str) -> dict[tuple[str, str], dict]:
     """(env, label) -> final evaluation success mean over seeds (diverged seeds count 0),
     number of seeds and of diverged seeds, from the finished jobs of ``experiment``."""
-    frames = []
-    for done in sorted(Path(results).glob(f"runs/{experiment}/*/*/*/DONE")):
-        config = json.loads((done.parent / "config.json").read_text())
-        ev = pd.read_csv(done.parent / "eval.csv")
-        last = ev[ev["episode"] == ev["episode"].max()].copy()
-        last["env"], last["label"] = config["env"], config["label"]
-        frames.append(last)
-    if not frames:
+    df = final_evaluations(results, experiment)
+    if df.empty:
         return {}
-    df = pd.concat(frames)
-    df["score"] = df["success_rate"].where(df["diverged"] == 0, 0.0)
+    df["score"] = df["success"].where(~df["diverged"], 0.0)
     out = {}
-    for (env, label), group in df.groupby(["env", "label"], sort=True):
+    for (env, label), group in df.groupby(["env", "run"], sort=True):
         out[(env, label)] = {
             "mean": float(group["score"].mean()),
             "seeds": len(group),
@@ -191,23 +186,17 @@ def calibrate(results: str | Path, experiment: str = "ci_calibration") -> pd.Dat
     ``min_success`` = lowest group mean - MARGIN (rounded down to 0.01), ``max_success`` =
     highest group mean + MARGIN (rounded up). A correct change that only reshuffles luck
     stays inside the range the groups span; a broken learner falls far below it."""
-    rows = []
-    for done in sorted(Path(results).glob(f"runs/{experiment}/*/*/*/DONE")):
-        config = json.loads((done.parent / "config.json").read_text())
-        ev = pd.read_csv(done.parent / "eval.csv")
-        last = ev[ev["episode"] == ev["episode"].max()]
-        score = last["success_rate"].where(last["diverged"] == 0, 0.0)
-        rows.append(
-            {
-                "env": config["env"],
-                "label": config["label"].split("/")[-1],
-                "seeds": f"{min(config['seeds'])}-{max(config['seeds'])}",
-                "group_mean": float(score.mean()),
-            }
-        )
-    if not rows:
+    finals = final_evaluations(results, experiment)
+    if finals.empty:
         raise ValueError(f"no finished {experiment} jobs under {results}/runs")
-    df = pd.DataFrame(rows)
+    finals["score"] = finals["success"].where(~finals["diverged"], 0.0)
+    finals["label"] = finals["run"].str.split("/").str[-1]
+    df = (
+        finals.groupby(["env", "label", "first_seed"])["score"]
+        .agg(lambda scores: scores.mean())  # Series.mean, as the thresholds were derived
+        .rename("group_mean")
+        .reset_index()
+    )
     out = df.groupby(["env", "label"]).agg(
         groups=("group_mean", "size"),
         lowest=("group_mean", "min"),

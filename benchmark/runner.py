@@ -91,14 +91,19 @@ def run_jobs(
     deferred: list[Job] = []
     twins: list[Job] = []
     running: dict[Any, Job] = {}
+
+    def settled(job: Job, outcome: list[Job]) -> None:
+        """``job`` is done without training here: count it and advance both bars."""
+        outcome.append(job)
+        ep_bar.update(job.seed_episodes)
+        job_bar.update(1)
+
     try:
         while queue or running or deferred or twins:
             while queue and len(running) < executor.workers:
                 job = queue.popleft()
                 if store.is_done(job):
-                    report.skipped.append(job)
-                    ep_bar.update(job.seed_episodes)
-                    job_bar.update(1)
+                    settled(job, report.skipped)
                     continue
                 if job.hash in {j.hash for j in running.values()}:
                     twins.append(job)  # an identical job is training: copy it when done
@@ -108,18 +113,14 @@ def run_jobs(
                     continue
                 if store.is_done(job):  # finished between the check and the lock
                     store.unlock(job)
-                    report.skipped.append(job)
-                    ep_bar.update(job.seed_episodes)
-                    job_bar.update(1)
+                    settled(job, report.skipped)
                     continue
                 store.begin(job)
                 source = store.find_identical(job)
                 if source is not None:
                     store.copy_from(job, source)
                     store.unlock(job)
-                    report.copied.append(job)
-                    ep_bar.update(job.seed_episodes)
-                    job_bar.update(1)
+                    settled(job, report.copied)
                     continue
                 running[executor.submit(keys[id(job)], job.config)] = job
             if running:
@@ -148,9 +149,7 @@ def run_jobs(
                 for job in deferred:
                     state = store.status(job)
                     if state == "done":
-                        report.skipped.append(job)
-                        ep_bar.update(job.seed_episodes)
-                        job_bar.update(1)
+                        settled(job, report.skipped)
                     elif state == "running":
                         still.append(job)
                     else:

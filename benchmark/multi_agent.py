@@ -76,6 +76,7 @@ class JointRunner:
         ]
         env = self.envs[0]
         self.names = list(env.possible_agents)
+        self.slot = {name: j for j, name in enumerate(self.names)}
         self.n = len(self.names)
         self.horizon = int(env.max_cycles)
         space = env.observation_space(self.names[0])
@@ -124,12 +125,11 @@ class JointRunner:
                     continue
                 acts = {}
                 for name in env.agents:
-                    j = self.names.index(name)
-                    flat = i * n + j
+                    flat = i * n + self.slot[name]
                     acts[name] = (int(k_env[flat]), tuple(q[flat] for q in params))
                 o, r, term, trunc, info = env.step(acts)
                 for name, value in o.items():
-                    j = self.names.index(name)
+                    j = self.slot[name]
                     obs[i, j] = value["observation"]
                     achieved[i, j] = value["achieved_goal"]
                     reward[i, j] = r[name]

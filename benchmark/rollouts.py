@@ -150,15 +150,16 @@ def greedy_trajectory(
     }
 
 
-def _state(task: Any, t: int) -> dict[str, Any]:
-    x, y = (float(v) for v in task.pos[0])
+def _state(task: Any, t: int, j: int = 0) -> dict[str, Any]:
+    """UAV ``j``'s state at step ``t`` (``xy`` is dropped before writing)."""
+    x, y = (float(v) for v in task.pos[j])
     return {
         "t": t,
         "x": x,
         "y": y,
         "xy": (x, y),
-        "heading": float(task.heading[0]),
-        "speed": float(task.speed[0]),
+        "heading": float(task.heading[j]),
+        "speed": float(task.speed[j]),
     }
 
 
@@ -240,7 +241,7 @@ def joint_trajectory(policy_path: Path, member: int = 0) -> dict[str, Any]:
             if a not in env.agents:
                 continue
             kk = int(k[j])
-            steps[j].append(_state_of(task, j, t) | _action(kk, float(params[kk][j].ravel()[0])))
+            steps[j].append(_state(task, t, j) | _action(kk, float(params[kk][j].ravel()[0])))
             acts[a] = (kk, tuple(p[j] for p in params))
         flying = list(acts)
         obs, _, term, trunc, info = env.step(acts)
@@ -250,13 +251,11 @@ def joint_trajectory(policy_path: Path, member: int = 0) -> dict[str, Any]:
             uavs[j]["success"] |= bool(info[a]["is_success"])
             uavs[j]["collided"] |= bool(info[a]["collided"])
             if term[a] or trunc[a]:
-                steps[j].append(
-                    _state_of(task, j, t + 1) | {"k": None, "action": None, "param": None}
-                )
+                steps[j].append(_state(task, t + 1, j) | {"k": None, "action": None, "param": None})
         if not env.agents:
             break
     for j, uav in enumerate(uavs):
-        uav["steps"] = steps[j]
+        uav["steps"] = [{k: v for k, v in st.items() if k != "xy"} for st in steps[j]]
         uav["length"] = len(steps[j]) - 1
     return {
         "name": "",
@@ -270,16 +269,6 @@ def joint_trajectory(policy_path: Path, member: int = 0) -> dict[str, Any]:
         "collision_distance": float(env.config.collision_distance),
         "team_success": all(u["success"] for u in uavs),
         "uavs": uavs,
-    }
-
-
-def _state_of(task: Any, j: int, t: int) -> dict[str, Any]:
-    return {
-        "t": t,
-        "x": float(task.pos[j, 0]),
-        "y": float(task.pos[j, 1]),
-        "heading": float(task.heading[j]),
-        "speed": float(task.speed[j]),
     }
 
 

@@ -1,4 +1,5 @@
-"""The algorithm contract (DESIGN section 3) and the helpers every algorithm shares.
+"""The algorithm contract (docs/architecture.md section 3) and the helpers every algorithm
+shares.
 
 An algorithm object trains a *population* of ``S`` independent agents, one per seed. Shapes:
 ``S`` members, ``E`` env copies per member, ``N`` sampled transitions, ``P`` action
@@ -16,7 +17,8 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from algorithms.replay import EpisodeBatch, HERConfig
+from algorithms.her import HERConfig
+from algorithms.replay import EpisodeBatch
 
 
 @dataclass(frozen=True)
@@ -180,12 +182,6 @@ class GoalInputSpec:
     def goal(self, desired_goal: np.ndarray) -> np.ndarray:
         """float32 [..., G] goals in [-1, 1]."""
         return ((desired_goal - self._goal_mid) / self._goal_half).astype(np.float32)
-
-
-def member_rngs(seeds: Sequence[int], stream: int) -> list[np.random.Generator]:
-    """One NumPy generator per member for the named ``stream`` (exploration, replay, ...),
-    derived from that member's seed alone."""
-    return [np.random.default_rng(np.random.SeedSequence([int(s), stream])) for s in seeds]
 
 
 def soft_update(targets: list[torch.Tensor], sources: list[torch.Tensor], tau: float) -> None:

@@ -31,10 +31,8 @@ import numpy as np
 import torch
 
 from algorithms.base import OffPolicyConfig
-from algorithms.networks import PopulationMLP, member_generators
-from algorithms.off_policy import OffPolicyAgent
-
-CRITIC_STREAM = 0
+from algorithms.networks import PopulationMLP
+from algorithms.off_policy import OffPolicyAgent, TrainBatch
 
 
 @dataclass(frozen=True)
@@ -88,7 +86,7 @@ class DQNDiscrete(OffPolicyAgent):
                 [self.inputs.obs_dim, self.inputs.goal_dim],
                 cfg.hidden,
                 self.num_indices,
-                member_generators(self.seeds, CRITIC_STREAM),
+                self.init_streams.generators("critic"),
             ).to(self.device)
         )
 
@@ -126,14 +124,10 @@ class DQNDiscrete(OffPolicyAgent):
             k_t, x_t = self.decode(self._tensor(index))
         return k_t.cpu().numpy().astype(np.int64), x_t.cpu().numpy().astype(np.float32)
 
-    def train_step(self, b: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        cfg = self.cfg
+    def critic_loss(self, b: TrainBatch) -> torch.Tensor:
         with torch.no_grad():
-            q_next = self.critic_target(b["next_obs"], b["goal"]).amax(-1)
-            target = b["reward"] + cfg.gamma * (1.0 - b["terminated"]) * q_next
-        index = self.encode(b["k"], b["x"])
-        q = self.critic(b["obs"], b["goal"]).gather(-1, index.unsqueeze(-1)).squeeze(-1)
-        critic_loss = (q - target).pow(2).mean(1)  # [S]
-        self.gradient_step(critic_loss, self._critic_params, self.critic_opt)
-        self.update_targets()
-        return {"critic_loss": critic_loss.detach()}
+            q_next = self.critic_target(b.next_obs, b.goal).amax(-1)
+            target = b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next
+        index = self.encode(b.k, b.x)
+        q = self.critic(b.obs, b.goal).gather(-1, index.unsqueeze(-1)).squeeze(-1)
+        return (q - target).pow(2).mean(1)

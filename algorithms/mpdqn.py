@@ -9,8 +9,8 @@ at once, so ``Q_k`` depends on (and its gradient flows into) the parameters of o
 is read from pass ``j``'s ``j``-th output. The ``K`` passes are one batched forward: the batch
 is expanded to ``[S, N*K, ...]`` and the diagonal of the ``[S, N, K, K]`` output is taken.
 
-Critic target ``y = r + gamma (1 - terminated) max_k Q'_MP(s'||g, pi'(s'||g))``; actor loss
-``-sum_k Q_MP(s||g, pi(s||g))``, as P-DQN with the multi-pass Q.
+Only the ``q_values`` hook differs from P-DQN: target, losses and greedy action are P-DQN's
+with the multi-pass Q.
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ from typing import ClassVar
 import torch
 
 from algorithms.base import OffPolicyConfig
-from algorithms.networks import PopulationMLP
 from algorithms.pdqn import PDQN
 
 
@@ -36,8 +35,8 @@ class MPDQN(PDQN):
             self.actions.action_mask(), dtype=torch.float32, device=self.device
         )
 
-    def multi_pass_q(
-        self, critic: PopulationMLP, obs: torch.Tensor, goal: torch.Tensor, x: torch.Tensor
+    def q_values(
+        self, critic: torch.nn.Module, obs: torch.Tensor, goal: torch.Tensor, x: torch.Tensor
     ) -> torch.Tensor:
         """float32 [S, N, D], [S, N, G], [S, N, P] -> Q [S, N, K], one forward of N*K rows."""
         s, n, d = obs.shape
@@ -47,24 +46,3 @@ class MPDQN(PDQN):
         x_k = (x.unsqueeze(2) * self._mask).reshape(s, n * k, -1)  # pass j: only x_j kept
         q = critic(obs_k, goal_k, x_k).view(s, n, k, k)  # [..., pass j, output i]
         return torch.diagonal(q, dim1=-2, dim2=-1)  # Q_j from pass j's j-th output
-
-    def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        x = torch.tanh(self.actor(obs, goal))
-        return self.multi_pass_q(self.critic, obs, goal, x).argmax(-1), x
-
-    def train_step(self, b: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        cfg = self.cfg
-        with torch.no_grad():
-            x_next = torch.tanh(self.actor_target(b["next_obs"], b["goal"]))
-            q_next = self.multi_pass_q(self.critic_target, b["next_obs"], b["goal"], x_next)
-            target = b["reward"] + cfg.gamma * (1.0 - b["terminated"]) * q_next.amax(-1)
-        q_all = self.multi_pass_q(self.critic, b["obs"], b["goal"], b["x"])
-        q = q_all.gather(-1, b["k"].unsqueeze(-1)).squeeze(-1)
-        critic_loss = (q - target).pow(2).mean(1)  # [S]
-        self.gradient_step(critic_loss, self._critic_params, self.critic_opt)
-        x_pi = torch.tanh(self.actor(b["obs"], b["goal"]))
-        q_pi = self.multi_pass_q(self.critic, b["obs"], b["goal"], x_pi)
-        actor_loss = -q_pi.sum(-1).mean(1)  # [S]
-        self.gradient_step(actor_loss, self._actor_params, self.actor_opt)
-        self.update_targets()
-        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach()}

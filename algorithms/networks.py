@@ -1,7 +1,8 @@
 """Population-batched networks: every parameter has a leading member dimension ``S``.
 
 One ``torch.baddbmm`` per layer evaluates all members at once; member ``s`` is initialised from
-its own ``torch.Generator``, so its weights do not depend on which population it is part of.
+its own ``torch.Generator`` (:func:`algorithms.seeding.torch_generators`), so its weights do not
+depend on which population it is part of.
 """
 
 from __future__ import annotations
@@ -12,17 +13,6 @@ from collections.abc import Sequence
 
 import torch
 from torch import nn
-
-
-def member_generators(seeds: Sequence[int], stream: int) -> list[torch.Generator]:
-    """One CPU ``torch.Generator`` per member, for the named ``stream`` (e.g. 0 = critic init,
-    1 = actor init), derived from that member's seed alone."""
-    gens = []
-    for seed in seeds:
-        g = torch.Generator()
-        g.manual_seed((int(seed) * 1_000_003 + stream * 7_919 + 17) % (2**63 - 1))
-        gens.append(g)
-    return gens
 
 
 class PopulationLinear(nn.Module):

@@ -1,39 +1,77 @@
 """The machinery every off-policy algorithm shares: replay with HER, epsilon-greedy hybrid
-exploration with Gaussian parameter noise (paper Algorithm 1), the update loop and divergence
-tracking. An algorithm subclasses :class:`OffPolicyAgent` and writes only ``build``,
-``greedy`` and ``train_step`` (the Stable-Baselines3 habit: the loop lives once)."""
+exploration with Gaussian parameter noise (paper Algorithm 1), the gradient step, target
+updates and divergence tracking (docs/architecture.md section 3).
+
+An algorithm subclasses :class:`OffPolicyAgent` and writes ``build`` (its networks, handed to
+``init_networks``), ``greedy`` and the loss hooks ``critic_loss`` (and ``actor_loss`` if it
+has an actor); :meth:`OffPolicyAgent.train_step` runs them in the fixed order critic step,
+actor step, target update (the Stable-Baselines3 habit: the loop lives once, an algorithm
+writes only what differs).
+"""
 
 from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 import torch
 from gymnasium import spaces
 
+from algorithms import seeding
 from algorithms.base import (
     GoalFunctions,
     GoalInputSpec,
     HybridActionSpec,
     OffPolicyConfig,
     clip_grad_per_member,
-    member_rngs,
+    finite_members,
     soft_update,
 )
-from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
+from algorithms.replay import EpisodeBatch, PopulationReplay
 
-EXPLORE_STREAM = 101
-REPLAY_STREAM = 102
 DRAW_BLOCK = 128
 """Steps of exploration randomness drawn at once per member (>= the 100-step episodes)."""
 
 
+class TrainBatch(NamedTuple):
+    """One sampled minibatch per member, as tensors ``[S, N, ...]`` (``N = batch_size``)."""
+
+    obs: torch.Tensor
+    """float32 [S, N, D]: ``observation`` of the transition's start state."""
+    goal: torch.Tensor
+    """float32 [S, N, G]: the (possibly relabelled) desired goal, scaled to [-1, 1]."""
+    k: torch.Tensor
+    """int64 [S, N]: the discrete action taken."""
+    x: torch.Tensor
+    """float32 [S, N, P]: every action's parameters as taken (agent scale [-1, 1])."""
+    reward: torch.Tensor
+    """float32 [S, N]: the reward under ``goal``."""
+    next_obs: torch.Tensor
+    """float32 [S, N, D]: ``observation`` of the next state."""
+    terminated: torch.Tensor
+    """float32 [S, N]: 1.0 where the transition ends the episode (no bootstrapping)."""
+
+
 class OffPolicyAgent:
-    """A population of ``len(seeds)`` independent off-policy agents."""
+    """A population of ``len(seeds)`` independent off-policy agents.
+
+    Networks, set by :meth:`init_networks` in ``build``: ``critic`` with its frozen copy
+    ``critic_target``, its parameters ``critic_params`` and its Adam ``critic_opt``; the same
+    four for ``actor`` (None for an algorithm without an actor).
+    """
 
     Config: ClassVar[type[OffPolicyConfig]] = OffPolicyConfig
+
+    critic: torch.nn.Module
+    critic_target: torch.nn.Module
+    critic_params: list[torch.Tensor]
+    critic_opt: torch.optim.Optimizer
+    actor: torch.nn.Module | None
+    actor_target: torch.nn.Module | None
+    actor_params: list[torch.Tensor]
+    actor_opt: torch.optim.Optimizer | None
 
     def __init__(
         self,
@@ -60,8 +98,9 @@ class OffPolicyAgent:
         self.device = torch.device(device)
         self.actions = HybridActionSpec(action_space)
         self.inputs = GoalInputSpec(observation_space)
-        self._explore_rngs = member_rngs(self.seeds, EXPLORE_STREAM)
-        self._replay_rngs = member_rngs(self.seeds, REPLAY_STREAM)
+        self.init_streams = seeding.InitStreams(self.seeds)
+        self._explore_rngs = seeding.numpy_rngs(self.seeds, seeding.EXPLORE)
+        self._replay_rngs = seeding.numpy_rngs(self.seeds, seeding.REPLAY)
         self.replay = PopulationReplay(
             self.num_members,
             config.buffer_size,
@@ -76,50 +115,70 @@ class OffPolicyAgent:
         self.diverged = np.zeros(self.num_members, dtype=bool)
         self._draw_key: tuple[int, int] | None = None
         self._draw_pos = 0
+        self.actor = self.actor_target = self.actor_opt = None
+        self.actor_params = []
+        self._networks: dict[str, torch.nn.Module] = {}
+        self._optimisers: dict[str, torch.optim.Optimizer] = {}
+        self._online: list[torch.Tensor] = []
+        self._targets: list[torch.Tensor] = []
         self.build()
+        if not self._networks:
+            raise TypeError(f"{type(self).__name__}.build() must call init_networks(...)")
 
     # ---------------------------------------------------------------- written by subclasses
     def build(self) -> None:
-        """Create the networks (member ``s`` from its own generators) and hand them to
-        ``init_networks``."""
+        """Create the networks (each from its own ``self.init_streams.generators(name)``)
+        and hand them to :meth:`init_networks`."""
         raise NotImplementedError
 
     def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """float32 [S, E, D], [S, E, G] -> greedy ``k`` int64 [S, E], ``x`` [S, E, P]."""
         raise NotImplementedError
 
-    def train_step(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """One gradient step for all members; per-member losses, float [S]."""
+    def critic_loss(self, b: TrainBatch) -> torch.Tensor:
+        """The critic's loss per member, float [S] (differentiable w.r.t. the critic)."""
+        raise NotImplementedError
+
+    def actor_loss(self, b: TrainBatch) -> torch.Tensor:
+        """The actor's loss per member, float [S], computed after the critic's step."""
         raise NotImplementedError
 
     # ---------------------------------------------------------------- shared
     def init_networks(self, critic: torch.nn.Module, actor: torch.nn.Module | None = None) -> None:
-        """Adopt the online networks: frozen target copies, parameter lists and one Adam per
-        network. Adam is ``foreach``, not ``fused``: CPU fused Adam rounds a tensor's
-        vectorised body and its scalar tail differently, so a member's update would depend
-        on the population size (a last-layer bias has S*K elements)."""
-        cfg = self.cfg
-        self._modules = {"critic": critic}
-        self._optimisers = {}
+        """Adopt the online networks: a frozen target copy and an Adam optimiser for each
+        (``lr_critic`` / ``lr_actor``). Adam is ``foreach``, not ``fused``: CPU fused Adam
+        rounds a tensor's vectorised body and its scalar tail differently, so a member's
+        update would depend on the population size (a last-layer bias has S*K elements)."""
+        self.critic = critic
+        self.critic_target, self.critic_params, self.critic_opt = self._adopt(
+            "critic", critic, self.cfg.lr_critic
+        )
         if actor is not None:
-            self._modules["actor"] = actor
-        self._targets, self._online = [], []
-        for name, module in list(self._modules.items()):
-            target = copy.deepcopy(module).requires_grad_(False)
-            self._modules[f"{name}_target"] = target
-            params = list(module.parameters())
-            lr = cfg.lr_critic if name == "critic" else cfg.lr_actor
-            self._optimisers[name] = torch.optim.Adam(params, lr=lr, foreach=True)
-            self._online += params
-            self._targets += list(target.parameters())
-            setattr(self, name, module)
-            setattr(self, f"{name}_target", target)
-            setattr(self, f"_{name}_params", params)
-            setattr(self, f"{name}_opt", self._optimisers[name])
+            self.actor = actor
+            self.actor_target, self.actor_params, self.actor_opt = self._adopt(
+                "actor", actor, self.cfg.lr_actor
+            )
+        self._networks.update(
+            (f"{name}_target", target)
+            for name, target in (("critic", self.critic_target), ("actor", self.actor_target))
+            if target is not None
+        )
+
+    def _adopt(
+        self, name: str, module: torch.nn.Module, lr: float
+    ) -> tuple[torch.nn.Module, list[torch.Tensor], torch.optim.Optimizer]:
+        target = copy.deepcopy(module).requires_grad_(False)
+        params = list(module.parameters())
+        optimiser = torch.optim.Adam(params, lr=lr, foreach=True)
+        self._networks[name] = module
+        self._optimisers[name] = optimiser
+        self._online += params
+        self._targets += list(target.parameters())
+        return target, params, optimiser
 
     def networks(self) -> dict[str, torch.nn.Module]:
         """The modules saved by ``state_dict`` (online and target networks)."""
-        return dict(self._modules)
+        return dict(self._networks)
 
     def optimisers(self) -> dict[str, torch.optim.Optimizer]:
         return dict(self._optimisers)
@@ -138,6 +197,19 @@ class OffPolicyAgent:
 
     def update_targets(self) -> None:
         soft_update(self._targets, self._online, self.cfg.tau)
+
+    def train_step(self, b: TrainBatch) -> dict[str, torch.Tensor]:
+        """One gradient step for all members: critic, then actor (on the updated critic),
+        then the targets. Returns the per-member losses, float [S]."""
+        critic_loss = self.critic_loss(b)
+        self.gradient_step(critic_loss, self.critic_params, self.critic_opt)
+        losses = {"critic_loss": critic_loss.detach()}
+        if self.actor_opt is not None:
+            actor_loss = self.actor_loss(b)
+            self.gradient_step(actor_loss, self.actor_params, self.actor_opt)
+            losses["actor_loss"] = actor_loss.detach()
+        self.update_targets()
+        return losses
 
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(array, device=self.device)
@@ -204,22 +276,23 @@ class OffPolicyAgent:
         self.replay.store(batch, self._replay_rngs)
         self.episodes += 1
 
-    def _sample(self) -> dict[str, torch.Tensor]:
-        b: TransitionBatch = self.replay.sample(self.cfg.batch_size, self._replay_rngs)
-        return {
-            "obs": self._tensor(b.observation),
-            "goal": self._tensor(self.inputs.goal(b.desired_goal)),
-            "k": self._tensor(b.k),
-            "x": self._tensor(b.x),
-            "reward": self._tensor(b.reward),
-            "next_obs": self._tensor(b.next_observation),
-            "terminated": self._tensor(b.terminated),
-        }
+    def sample(self) -> TrainBatch:
+        """A minibatch of ``batch_size`` transitions per member from the replay buffer."""
+        b = self.replay.sample(self.cfg.batch_size, self._replay_rngs)
+        return TrainBatch(
+            obs=self._tensor(b.observation),
+            goal=self._tensor(self.inputs.goal(b.desired_goal)),
+            k=self._tensor(b.k),
+            x=self._tensor(b.x),
+            reward=self._tensor(b.reward),
+            next_obs=self._tensor(b.next_observation),
+            terminated=self._tensor(b.terminated),
+        )
 
     def update(self, n: int) -> dict[str, np.ndarray]:
         totals: dict[str, torch.Tensor] = {}
         for _ in range(n):
-            metrics = self.train_step(self._sample())
+            metrics = self.train_step(self.sample())
             for key, value in metrics.items():
                 totals[key] = totals.get(key, 0.0) + value.detach()
         out = {
@@ -229,9 +302,8 @@ class OffPolicyAgent:
         finite = np.ones(self.num_members, dtype=bool)
         for value in out.values():
             finite &= np.isfinite(value)
-        for module in self.networks().values():
-            for p in module.parameters():
-                finite &= torch.isfinite(p.detach()).flatten(1).all(1).cpu().numpy()
+        params = [p for module in self._networks.values() for p in module.parameters()]
+        finite &= finite_members(params).cpu().numpy()
         self.diverged |= ~finite
         out["diverged"] = self.diverged.astype(np.float64)
         return out

@@ -24,11 +24,9 @@ from typing import ClassVar
 import torch
 
 from algorithms.base import OffPolicyConfig
-from algorithms.networks import PopulationMLP, member_generators
-from algorithms.off_policy import OffPolicyAgent
+from algorithms.networks import PopulationMLP
+from algorithms.off_policy import OffPolicyAgent, TrainBatch
 
-CRITIC_STREAM = 0
-ACTOR_STREAM = 1
 CRITIC_OUT = 2
 """Critic output width: column 0 is Q, column 1 an unused pad (zero gradient, never read).
 A width-1 last layer makes ``torch.bmm`` take a matrix-vector path for a population of one
@@ -49,17 +47,18 @@ class PADDPG(OffPolicyAgent):
             self.actions.num_params,
             self.actions.num_actions,
         )
+        streams = self.init_streams
         self.init_networks(
             critic=PopulationMLP(
-                [d, g, k, p], cfg.hidden, CRITIC_OUT, member_generators(self.seeds, CRITIC_STREAM)
+                [d, g, k, p], cfg.hidden, CRITIC_OUT, streams.generators("critic")
             ).to(self.device),
-            actor=PopulationMLP(
-                [d, g], cfg.hidden, k + p, member_generators(self.seeds, ACTOR_STREAM)
-            ).to(self.device),
+            actor=PopulationMLP([d, g], cfg.hidden, k + p, streams.generators("actor")).to(
+                self.device
+            ),
         )
 
     def policy(
-        self, actor: PopulationMLP, obs: torch.Tensor, goal: torch.Tensor
+        self, actor: torch.nn.Module, obs: torch.Tensor, goal: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """-> scores [S, N, K] and parameters [S, N, P], both in [-1, 1]."""
         out = torch.tanh(actor(obs, goal))
@@ -70,19 +69,16 @@ class PADDPG(OffPolicyAgent):
         scores, x = self.policy(self.actor, obs, goal)
         return scores.argmax(-1), x
 
-    def train_step(self, b: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        cfg = self.cfg
+    def critic_loss(self, b: TrainBatch) -> torch.Tensor:
         with torch.no_grad():
-            scores_next, x_next = self.policy(self.actor_target, b["next_obs"], b["goal"])
-            q_next = self.critic_target(b["next_obs"], b["goal"], scores_next, x_next)
-            target = b["reward"] + cfg.gamma * (1.0 - b["terminated"]) * q_next[..., 0]
-            one_hot = torch.nn.functional.one_hot(b["k"], self.actions.num_actions)
+            scores_next, x_next = self.policy(self.actor_target, b.next_obs, b.goal)
+            q_next = self.critic_target(b.next_obs, b.goal, scores_next, x_next)
+            target = b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next[..., 0]
+            one_hot = torch.nn.functional.one_hot(b.k, self.actions.num_actions)
             scores = 2.0 * one_hot.to(torch.float32) - 1.0
-        q = self.critic(b["obs"], b["goal"], scores, b["x"])[..., 0]
-        critic_loss = (q - target).pow(2).mean(1)  # [S]
-        self.gradient_step(critic_loss, self._critic_params, self.critic_opt)
-        scores_pi, x_pi = self.policy(self.actor, b["obs"], b["goal"])
-        actor_loss = -self.critic(b["obs"], b["goal"], scores_pi, x_pi)[..., 0].mean(1)
-        self.gradient_step(actor_loss, self._actor_params, self.actor_opt)
-        self.update_targets()
-        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach()}
+        q = self.critic(b.obs, b.goal, scores, b.x)[..., 0]
+        return (q - target).pow(2).mean(1)
+
+    def actor_loss(self, b: TrainBatch) -> torch.Tensor:
+        scores_pi, x_pi = self.policy(self.actor, b.obs, b.goal)
+        return -self.critic(b.obs, b.goal, scores_pi, x_pi)[..., 0].mean(1)

@@ -5,6 +5,11 @@ deterministic actor ``x = pi(s||g)`` proposes them. Critic target (paper Algorit
 ``y = r + gamma (1 - terminated) max_k Q'(s'||g, pi'(s'||g))``; actor loss
 ``-sum_k Q(s||g, pi(s||g))`` (the sum over all K actions, as P-DQN defines it). With HER in
 the replay buffer this is the paper's HER-PDQN.
+
+The pieces are hooks an algorithm derived from P-DQN overrides one at a time
+(docs/adding_an_algorithm.md): ``q_values`` (how the critic scores all K actions; MP-DQN's
+multi-pass), ``policy_params`` (the actor's output), ``td_target``, ``regression_loss``
+(squared error here; e.g. Huber), ``critic_loss`` and ``actor_loss``.
 """
 
 from __future__ import annotations
@@ -14,11 +19,8 @@ from typing import ClassVar
 import torch
 
 from algorithms.base import OffPolicyConfig
-from algorithms.networks import PopulationMLP, member_generators
-from algorithms.off_policy import OffPolicyAgent
-
-CRITIC_STREAM = 0
-ACTOR_STREAM = 1
+from algorithms.networks import PopulationMLP
+from algorithms.off_policy import OffPolicyAgent, TrainBatch
 
 
 class PDQN(OffPolicyAgent):
@@ -34,31 +36,48 @@ class PDQN(OffPolicyAgent):
             self.actions.num_params,
             self.actions.num_actions,
         )
+        streams = self.init_streams
         self.init_networks(
-            critic=PopulationMLP(
-                [d, g, p], cfg.hidden, k, member_generators(self.seeds, CRITIC_STREAM)
-            ).to(self.device),
-            actor=PopulationMLP(
-                [d, g], cfg.hidden, p, member_generators(self.seeds, ACTOR_STREAM)
-            ).to(self.device),
+            critic=PopulationMLP([d, g, p], cfg.hidden, k, streams.generators("critic")).to(
+                self.device
+            ),
+            actor=PopulationMLP([d, g], cfg.hidden, p, streams.generators("actor")).to(self.device),
         )
 
-    def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        x = torch.tanh(self.actor(obs, goal))
-        q = self.critic(obs, goal, x)
-        return q.argmax(-1), x
+    # ---------------------------------------------------------------- hooks
+    def q_values(
+        self, critic: torch.nn.Module, obs: torch.Tensor, goal: torch.Tensor, x: torch.Tensor
+    ) -> torch.Tensor:
+        """float32 [S, N, D], [S, N, G], [S, N, P] -> Q of every action, [S, N, K]."""
+        return critic(obs, goal, x)
 
-    def train_step(self, b: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        cfg = self.cfg
+    def policy_params(
+        self, actor: torch.nn.Module, obs: torch.Tensor, goal: torch.Tensor
+    ) -> torch.Tensor:
+        """Every action's parameters proposed by ``actor``, [S, N, P] in [-1, 1]."""
+        return torch.tanh(actor(obs, goal))
+
+    def td_target(self, b: TrainBatch) -> torch.Tensor:
+        """``r + gamma (1 - terminated) max_k Q'(s', pi'(s'))``, float [S, N], no gradient."""
         with torch.no_grad():
-            x_next = torch.tanh(self.actor_target(b["next_obs"], b["goal"]))
-            q_next = self.critic_target(b["next_obs"], b["goal"], x_next).amax(-1)
-            target = b["reward"] + cfg.gamma * (1.0 - b["terminated"]) * q_next
-        q = self.critic(b["obs"], b["goal"], b["x"]).gather(-1, b["k"].unsqueeze(-1)).squeeze(-1)
-        critic_loss = (q - target).pow(2).mean(1)  # [S]
-        self.gradient_step(critic_loss, self._critic_params, self.critic_opt)
-        x_pi = torch.tanh(self.actor(b["obs"], b["goal"]))
-        actor_loss = -self.critic(b["obs"], b["goal"], x_pi).sum(-1).mean(1)  # [S]
-        self.gradient_step(actor_loss, self._actor_params, self.actor_opt)
-        self.update_targets()
-        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach()}
+            x_next = self.policy_params(self.actor_target, b.next_obs, b.goal)
+            q_next = self.q_values(self.critic_target, b.next_obs, b.goal, x_next).amax(-1)
+            return b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next
+
+    def regression_loss(self, q: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Per-member loss of the taken actions' Q [S, N] against the targets: mean square."""
+        return (q - target).pow(2).mean(1)
+
+    def critic_loss(self, b: TrainBatch) -> torch.Tensor:
+        target = self.td_target(b)
+        q_all = self.q_values(self.critic, b.obs, b.goal, b.x)
+        q = q_all.gather(-1, b.k.unsqueeze(-1)).squeeze(-1)
+        return self.regression_loss(q, target)
+
+    def actor_loss(self, b: TrainBatch) -> torch.Tensor:
+        x_pi = self.policy_params(self.actor, b.obs, b.goal)
+        return -self.q_values(self.critic, b.obs, b.goal, x_pi).sum(-1).mean(1)
+
+    def greedy(self, obs: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        x = self.policy_params(self.actor, obs, goal)
+        return self.q_values(self.critic, obs, goal, x).argmax(-1), x

@@ -9,10 +9,9 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from algorithms.base import GoalFunctions, HybridActionSpec, member_rngs
+from algorithms import seeding
+from algorithms.base import GoalFunctions, HybridActionSpec
 from algorithms.replay import EpisodeBatch
-
-RANDOM_STREAM = 103
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,7 @@ class RandomAgent:
         self.seeds = [int(s) for s in seeds]
         self.num_members = len(self.seeds)
         self.actions = HybridActionSpec(action_space)
-        self._rngs = member_rngs(self.seeds, RANDOM_STREAM)
+        self._rngs = seeding.numpy_rngs(self.seeds, seeding.RANDOM_POLICY)
         self.diverged = np.zeros(self.num_members, dtype=bool)
 
     def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:

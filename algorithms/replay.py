@@ -15,18 +15,7 @@ A crash is goal-independent: it keeps its termination and crash reward under any
 Truncation never ends bootstrapping: ``terminated`` is only what the env (or
 ``compute_terminated``) says; the padded or time-limited end of an episode is not terminal.
 
-**Goal index convention.** An episode of length ``L`` has states ``0..L`` (state ``t`` is the
-one before step ``t``; state ``L`` is the final one) and transitions ``t = 0..L-1`` from state
-``t`` to state ``t+1``. The strategies draw the index ``t'`` of the state whose achieved goal
-becomes ``g'``:
-
-- ``future``: ``t'`` uniform in ``{t+1, ..., L}``: goals achieved strictly after the
-  transition's start state, i.e. from its next state on (the paper's "observed after it"; the
-  same range as OpenAI Baselines' ``future`` sampler). ``t' = t+1`` makes the transition a
-  success, so every transition has a chance of a reward of 0.
-- ``final``: ``t' = L`` (the episode's last achieved goal; no random draw).
-- ``episode``: ``t'`` uniform in ``{1, ..., L}`` (any state reached by a step of the episode).
-- ``none`` (or ``m = 0``): real transitions only.
+The goal strategies and their index ranges are :mod:`algorithms.her`'s.
 
 **Layout.** A store call writes, per member, the member's episodes in order ``e = 0..E-1``,
 and within an episode, per step ``t``, the real transition followed by its ``m`` relabelled
@@ -40,7 +29,7 @@ member, only its last ``capacity`` rows are kept (as a sequential ring write wou
 **Randomness.** Member ``s`` uses only ``rngs[s]`` (a ``numpy.random.Generator``) for its
 relabelling draws and its sampling, and the number and order of its draws depend only on its
 own episodes, so member ``s``'s contents and samples are the same whether it lives in a
-population or alone (DESIGN.md section 3, member independence).
+population or alone (docs/architecture.md section 3, member independence).
 
 Besides the fields :meth:`PopulationReplay.sample` returns, the buffer keeps, per stored row,
 ``next_achieved_goal`` (the achieved goal of the next state, the one the reward was computed
@@ -50,90 +39,12 @@ termination of every stored row be re-checked against the env (``tests/test_repl
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 
-STRATEGIES = ("future", "final", "episode", "none")
-"""HER goal-selection strategies (see the module docstring for their index ranges)."""
-
-RewardFn = Callable[[np.ndarray, np.ndarray, Mapping[str, np.ndarray]], Any]
-"""``compute_reward`` / ``compute_terminated``: (achieved_goal [..., G], desired_goal [..., G],
-info {"crashed": bool [...]}) -> array [...]."""
-
-
-@dataclass(frozen=True)
-class HERConfig:
-    """Hindsight Experience Replay settings of a replay buffer.
-
-    The two ways of saying "no HER" are one value: ``strategy="none"`` forces ``m = 0`` and
-    ``m = 0`` forces ``strategy="none"``, so ``HERConfig("none") == HERConfig("future", 0)``.
-    """
-
-    strategy: str = "future"
-    """Goal-selection strategy: one of ``STRATEGIES`` ("future", "final", "episode", "none")."""
-    m: int = 4
-    """Relabelled transitions stored per real one (the paper's m; ratio m:1); 0 = no HER."""
-
-    def __post_init__(self) -> None:
-        if self.strategy not in STRATEGIES:
-            raise ValueError(
-                f"HER strategy {self.strategy!r} is not allowed; choose one of {STRATEGIES}"
-            )
-        if isinstance(self.m, bool) or not isinstance(self.m, int | np.integer) or self.m < 0:
-            raise ValueError(f"HER m must be an integer >= 0, got {self.m!r}")
-        m = int(self.m)
-        if self.strategy == "none":
-            m = 0
-        object.__setattr__(self, "m", m)
-        if m == 0:
-            object.__setattr__(self, "strategy", "none")
-
-    @property
-    def enabled(self) -> bool:
-        """True if relabelled transitions are stored (strategy is not "none", m > 0)."""
-        return self.m > 0
-
-    @classmethod
-    def parse(cls, spec: str | Mapping[str, Any] | HERConfig | None) -> HERConfig:
-        """A config from ``"strategy[:m]"`` (``"future:4"``, ``"final"`` = default m,
-        ``"none"``), a mapping ``{"strategy": ..., "m": ...}``, a config, or None (no HER)."""
-        if spec is None:
-            return cls("none")
-        if isinstance(spec, HERConfig):
-            return spec
-        if isinstance(spec, Mapping):
-            unknown = sorted(set(spec) - {"strategy", "m"})
-            if unknown:
-                raise ValueError(f"unknown HER option(s) {unknown}; allowed: ['strategy', 'm']")
-            return cls(**spec)
-        if not isinstance(spec, str):
-            raise ValueError(
-                f"HER spec must be a string like 'future:4', a mapping or None, got {spec!r}"
-            )
-        strategy, sep, m_text = spec.strip().partition(":")
-        strategy = strategy.strip().lower()
-        if strategy not in STRATEGIES:
-            raise ValueError(
-                f"HER spec {spec!r}: strategy {strategy!r} is not allowed; choose one of "
-                f"{STRATEGIES} (format 'strategy[:m]', e.g. 'future:4')"
-            )
-        if not sep:
-            return cls(strategy)
-        try:
-            m = int(m_text)
-        except ValueError:
-            raise ValueError(
-                f"HER spec {spec!r}: m must be an integer >= 0 (format 'strategy[:m]', "
-                "e.g. 'future:4')"
-            ) from None
-        return cls(strategy, m)
-
-    def to_spec(self) -> str:
-        """The ``"strategy:m"`` string :meth:`parse` reads back (``"none"`` without HER)."""
-        return "none" if not self.enabled else f"{self.strategy}:{self.m}"
+from algorithms.her import HERConfig, RewardFn, goal_steps
 
 
 class EpisodeBatch(NamedTuple):
@@ -228,7 +139,7 @@ class PopulationReplay:
         obs_dim: int,
         goal_dim: int,
         param_dim: int,
-        her: HERConfig | str | Mapping[str, Any] | None = None,
+        her: HERConfig,
         compute_reward: RewardFn | None = None,
         compute_terminated: RewardFn | None = None,
     ) -> None:
@@ -237,7 +148,12 @@ class PopulationReplay:
         self.obs_dim = _check_positive_int("obs_dim", obs_dim)
         self.goal_dim = _check_positive_int("goal_dim", goal_dim)
         self.param_dim = _check_positive_int("param_dim", param_dim)
-        self.her = HERConfig.parse(her)
+        if not isinstance(her, HERConfig):
+            raise TypeError(
+                f"her must be an algorithms.her.HERConfig (HERConfig.parse reads 'future:4'), "
+                f"got {her!r}"
+            )
+        self.her = her
         if self.her.enabled:
             for name, fn in (
                 ("compute_reward", compute_reward),
@@ -348,21 +264,6 @@ class PopulationReplay:
             length=length,
         )
 
-    def _goal_steps(
-        self, rng: np.random.Generator, t: np.ndarray, length: np.ndarray
-    ) -> np.ndarray:
-        """int64 [n, m]: the state index ``t'`` of each relabelled goal (module docstring)."""
-        m, strategy = self.her.m, self.her.strategy
-        lo = t[:, None] + 1
-        hi = length[:, None] + 1
-        if strategy == "future":
-            return rng.integers(lo, hi, size=(len(t), m), dtype=np.int64)
-        if strategy == "final":
-            return np.broadcast_to(length[:, None], (len(t), m)).copy()
-        if strategy == "episode":
-            return rng.integers(1, hi, size=(len(t), m), dtype=np.int64)
-        raise AssertionError(f"unreachable strategy {strategy!r}")
-
     def _member_rows(self, ep: EpisodeBatch, s: int, rng: np.random.Generator) -> dict[str, Any]:
         """Member ``s``'s new rows (real + relabelled, layout of the module docstring)."""
         t_max = ep.k.shape[2]
@@ -384,7 +285,7 @@ class PopulationReplay:
         m = self.her.m
         if m == 0:
             return rows
-        goal_t = self._goal_steps(rng, t_idx, ep.length[s, e_idx])
+        goal_t = goal_steps(self.her, rng, t_idx, ep.length[s, e_idx])
         new_goal = ep.achieved_goal[s, e_idx[:, None], goal_t]  # [n, m, G]
         next_ag = np.broadcast_to(rows["next_achieved_goal"][:, None], new_goal.shape)
         crashed = np.broadcast_to(rows["crashed"][:, None], (n, m))

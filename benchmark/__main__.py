@@ -1,4 +1,4 @@
-"""PAMDP-Bench command line (DESIGN section 5).
+"""PAMDP-Bench command line (docs/architecture.md section 5).
 
     python -m benchmark run fig3                 # an experiment into results/ (resumable)
     python -m benchmark run quick --workers 2    # every experiment, shrunk
@@ -6,6 +6,7 @@
     python -m benchmark list                     # experiments, envs, algorithms
     python -m benchmark report                   # final success per experiment, env, run
     python -m benchmark rollouts                 # references + trajectories for the figures
+    python -m benchmark references               # scripted / random first episodes per env
     python -m benchmark train --algo pdqn --her future:4 --seeds 0-9 --episodes 200
 
 ``train`` trains one configuration in memory and prints a per-seed table (nothing written).
@@ -16,18 +17,15 @@ one line naming the problem and exit with status 2.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import sys
-import typing
 from pathlib import Path
-from typing import Any
 
 import torch
 
 import envs
 from algorithms import REGISTRY, resolve
-from algorithms.replay import HERConfig
+from benchmark.config import algo_config, parse_overrides
 from benchmark.loop import LoopConfig, train
 
 
@@ -47,47 +45,13 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def _convert(text: str, kind: Any, name: str) -> Any:
-    origin = typing.get_origin(kind)
-    if kind is bool:
-        if text.lower() in ("true", "1", "yes"):
-            return True
-        if text.lower() in ("false", "0", "no"):
-            return False
-        raise ValueError(f"--set {name}={text!r}: expected true or false")
-    if kind in (int, float, str):
-        return kind(text)
-    if origin is tuple:
-        (item, *_) = typing.get_args(kind)
-        return tuple(int(v) if item is int else float(v) for v in text.split(",") if v)
-    if kind is HERConfig:
-        return HERConfig.parse(text)
-    raise ValueError(f"--set {name}: cannot set a field of type {kind} from the command line")
-
-
-def build_config(config_cls: type, her: str | None, overrides: list[str]) -> Any:
-    """The algorithm's config with ``--her`` and ``--set key=value`` applied; unknown keys
-    raise ValueError naming the allowed ones."""
-    fields = {f.name: f for f in dataclasses.fields(config_cls)}
-    hints = typing.get_type_hints(config_cls)
-    values: dict[str, Any] = {}
+def build_config(algo_cls: type, her: str | None, overrides: list[str]) -> object:
+    """The algorithm's config with ``--her`` and ``--set KEY=VALUE`` applied, through the one
+    parser of :mod:`benchmark.config`."""
+    values = parse_overrides(overrides)
     if her is not None:
-        if "her" not in fields:
-            raise ValueError(f"--her: {config_cls.__name__} has no HER (allowed: {sorted(fields)})")
-        values["her"] = HERConfig.parse(her)
-    for item in overrides:
-        name, sep, text = item.partition("=")
-        if not sep:
-            raise ValueError(f"--set {item!r}: expected key=value")
-        if name not in fields:
-            raise ValueError(
-                f"--set {name}: unknown field of {config_cls.__name__}; allowed: {sorted(fields)}"
-            )
-        try:
-            values[name] = _convert(text, hints[name], name)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"--set {name}={text!r}: {exc}") from exc
-    return config_cls(**values)
+        values["her"] = her
+    return algo_config(algo_cls, values, "--set" if her is None else "--her/--set")
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -97,7 +61,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise ValueError(f"unknown env {args.env!r}; registered: {sorted(envs.ENV_IDS)}")
     torch.set_num_threads(args.threads)
     algo_cls = resolve(args.algo)
-    config = build_config(algo_cls.Config, args.her, args.set)
+    config = build_config(algo_cls, args.her, args.set)
     loop = LoopConfig(
         episodes=args.episodes,
         updates_per_episode=args.updates,
@@ -223,9 +187,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_rollouts(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from benchmark.rollouts import write_joint_trajectories, write_references, write_trajectories
+    from benchmark.references import write_references
+    from benchmark.rollouts import write_joint_trajectories, write_trajectories
 
     root = Path(args.results)
     print(f"wrote {write_references(root, args.eval_goals)}")
@@ -234,9 +197,14 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_regression(args: argparse.Namespace) -> int:
-    from pathlib import Path
+def cmd_references(args: argparse.Namespace) -> int:
+    from benchmark.references import reference_table
 
+    print(reference_table(args.episodes, args.seed))
+    return 0
+
+
+def cmd_regression(args: argparse.Namespace) -> int:
     from benchmark import experiments, regression
     from benchmark.executors import make_executor
     from benchmark.runner import run_jobs
@@ -306,6 +274,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     ro.add_argument("--results", default="results")
     ro.add_argument("--eval-goals", type=_positive_int, default=100)
+    rf = sub.add_parser(
+        "references", help="scripted controller and random policy on every env (docs/envs.md)"
+    )
+    rf.add_argument("--episodes", type=_positive_int, default=1000)
+    rf.add_argument("--seed", type=int, default=0)
     rg = sub.add_parser(
         "regression", help="train the ci experiment and check it against the thresholds"
     )
@@ -353,6 +326,7 @@ def main(argv: list[str] | None = None) -> int:
         "status": cmd_status,
         "report": cmd_report,
         "rollouts": cmd_rollouts,
+        "references": cmd_references,
         "regression": cmd_regression,
         "calibrate": cmd_calibrate,
     }

@@ -1,9 +1,10 @@
-"""Declarative experiments (DESIGN section 5): TOML files in ``benchmark/experiments/``.
+"""Declarative experiments (docs/architecture.md section 5): TOML files in
+``benchmark/experiments/``.
 
 An experiment is envs x runs x seeds; each run names an algorithm, its HER setting and any
 hyperparameter overrides. Loading validates everything before anything is trained or
 written: an unknown key, a wrong type, an unknown env or algorithm raises
-:class:`ExperimentError` naming the file, the key and what is allowed. Expanded, an
+:class:`benchmark.config.ConfigError` naming the file, the key and what is allowed. Expanded, an
 experiment is a list of :class:`benchmark.jobs.Job` (one per env, run and seed group).
 
 Schema (every key but ``runs`` optional; a run may override the top-level keys)::
@@ -40,20 +41,19 @@ from __future__ import annotations
 import dataclasses
 import re
 import tomllib
-import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import envs
 from algorithms import resolve
-from algorithms.replay import HERConfig
+from benchmark.batched import MULTI_AGENT_ENVS
+from benchmark.config import ConfigError, algo_config
+from benchmark.jobs import Job
 from benchmark.loop import LoopConfig
 
 EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
 DEFAULT_ENV = "PAMDP/UAVNav-v0"
-MULTI_AGENT_ENVS = ("multi_uav_nav_v0",)
-"""PettingZoo envs a run may name (trained by ``benchmark.multi_agent``)."""
 
 TOP_KEYS = (
     "description",
@@ -83,10 +83,6 @@ OVERRIDABLE = ("seeds", "episodes", "seeds_per_job", "loop")
 LABEL_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _.=+:/()-]*$")
 
 
-class ExperimentError(ValueError):
-    """A malformed experiment file or an unknown name; the message says where and why."""
-
-
 @dataclass(frozen=True)
 class RunSpec:
     """One algorithm configuration of an experiment, fully resolved."""
@@ -111,10 +107,8 @@ class Experiment:
     runs: tuple[RunSpec, ...]
     includes: tuple[str, ...] = field(default=())
 
-    def jobs(self) -> list[Any]:
+    def jobs(self) -> list[Job]:
         """One job per (run, env, seed group), in file order."""
-        from benchmark.jobs import Job
-
         out = []
         for run in self.runs:
             groups = [
@@ -163,11 +157,11 @@ def experiment_path(name_or_path: str) -> Path:
     if name_or_path.endswith(".toml") or "/" in name_or_path:
         path = Path(name_or_path)
         if not path.is_file():
-            raise ExperimentError(f"experiment file {name_or_path!r} does not exist")
+            raise ConfigError(f"experiment file {name_or_path!r} does not exist")
         return path
     path = EXPERIMENTS_DIR / f"{name_or_path}.toml"
     if not path.is_file():
-        raise ExperimentError(
+        raise ConfigError(
             f"unknown experiment {name_or_path!r}; available: {available()} "
             "(or give a path to a .toml file)"
         )
@@ -182,11 +176,11 @@ def load(name_or_path: str) -> Experiment:
 def _load(path: Path, stack: tuple[Path, ...]) -> Experiment:
     where = str(path)
     if path.resolve() in stack:
-        raise ExperimentError(f"{where}: include cycle through {[str(p) for p in stack]}")
+        raise ConfigError(f"{where}: include cycle through {[str(p) for p in stack]}")
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
-        raise ExperimentError(f"{where}: not valid TOML: {exc}") from None
+        raise ConfigError(f"{where}: not valid TOML: {exc}") from None
     _check_keys(data, TOP_KEYS, where, "top level")
     defaults = _defaults(data, where, "")
     description = _typed(data, "description", str, where, "", "")
@@ -194,7 +188,7 @@ def _load(path: Path, stack: tuple[Path, ...]) -> Experiment:
     runs: list[RunSpec] = []
     for name in includes:
         if not isinstance(name, str):
-            raise ExperimentError(f"{where}: include: expected experiment names, got {name!r}")
+            raise ConfigError(f"{where}: include: expected experiment names, got {name!r}")
         sub = _load(experiment_path(name), (*stack, path.resolve()))
         for run in sub.runs:
             changes: dict[str, Any] = {k: defaults[k] for k in OVERRIDABLE if k in data}
@@ -206,15 +200,15 @@ def _load(path: Path, stack: tuple[Path, ...]) -> Experiment:
             runs.append(dataclasses.replace(run, label=f"{sub.name}/{run.label}", **changes))
     raw_runs = data.get("runs", [])
     if not isinstance(raw_runs, list) or not all(isinstance(r, dict) for r in raw_runs):
-        raise ExperimentError(f"{where}: runs: expected an array of tables ([[runs]])")
+        raise ConfigError(f"{where}: runs: expected an array of tables ([[runs]])")
     if not raw_runs and not includes:
-        raise ExperimentError(f"{where}: no [[runs]] and no include: nothing to run")
+        raise ConfigError(f"{where}: no [[runs]] and no include: nothing to run")
     for i, raw in enumerate(raw_runs):
         runs.append(_run(raw, defaults, where, f"runs[{i}]"))
     seen: set[str] = set()
     for run in runs:
         if run.label in seen:
-            raise ExperimentError(f"{where}: run label {run.label!r} is used twice")
+            raise ConfigError(f"{where}: run label {run.label!r} is used twice")
         seen.add(run.label)
     return Experiment(path.stem, path, description, tuple(runs), includes)
 
@@ -239,13 +233,11 @@ def _defaults(
     out: dict[str, Any] = {}
     env_ids = _typed(data, "envs", list, where, prefix, list(base["envs"]))
     if not env_ids:
-        raise ExperimentError(f"{where}: {prefix}envs: must name at least one env")
+        raise ConfigError(f"{where}: {prefix}envs: must name at least one env")
     allowed = [*envs.ENV_IDS, *MULTI_AGENT_ENVS]
     for env_id in env_ids:
         if env_id not in allowed:
-            raise ExperimentError(
-                f"{where}: {prefix}envs: unknown env {env_id!r}; allowed: {allowed}"
-            )
+            raise ConfigError(f"{where}: {prefix}envs: unknown env {env_id!r}; allowed: {allowed}")
     out["envs"] = tuple(env_ids)
     seeds = data.get("seeds", list(base["seeds"]))
     if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds >= 1:
@@ -258,7 +250,7 @@ def _defaults(
     ):
         out["seeds"] = tuple(seeds)
     else:
-        raise ExperimentError(
+        raise ConfigError(
             f"{where}: {prefix}seeds: expected a count >= 1 or a list of distinct seeds >= 0, "
             f"got {seeds!r}"
         )
@@ -273,7 +265,7 @@ def _defaults(
     for key, value in loop.items():
         minimum = 0 if key == "updates_per_episode" else 1
         if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-            raise ExperimentError(
+            raise ConfigError(
                 f"{where}: {prefix}loop.{key}: expected an integer >= {minimum}, got {value!r}"
             )
     out["loop"] = {**base["loop"], **loop}
@@ -286,10 +278,10 @@ def _run(raw: dict[str, Any], defaults: dict[str, Any], where: str, prefix: str)
     _check_keys(raw, RUN_KEYS, where, prefix)
     for key in ("label", "algo"):
         if key not in raw:
-            raise ExperimentError(f"{where}: {prefix}: missing required key {key!r}")
+            raise ConfigError(f"{where}: {prefix}: missing required key {key!r}")
     label = _typed(raw, "label", str, where, f"{prefix}.", "")
     if not LABEL_RE.match(label):
-        raise ExperimentError(
+        raise ConfigError(
             f"{where}: {prefix}.label: {label!r} must start with a letter or digit and use "
             "only letters, digits, spaces and _.=+:/()-"
         )
@@ -298,12 +290,12 @@ def _run(raw: dict[str, Any], defaults: dict[str, Any], where: str, prefix: str)
     try:
         algo_cls = resolve(algo)
     except ValueError as exc:
-        raise ExperimentError(f"{where}: {prefix}.algo: {exc}") from None
+        raise ConfigError(f"{where}: {prefix}.algo: {exc}") from None
     own = _defaults(raw, where, f"{prefix}.", defaults)
     params = dict(_typed(raw, "params", dict, where, f"{prefix}.", {}))
     if "her" in raw:
         params["her"] = raw["her"]
-    config = config_from_mapping(algo_cls, params, f"{where}: {prefix}")
+    config = algo_config(algo_cls, params, f"{where}: {prefix}.params")
     seeds_per_job = own["seeds_per_job"] or len(own["seeds"])
     return RunSpec(
         label=label,
@@ -318,63 +310,10 @@ def _run(raw: dict[str, Any], defaults: dict[str, Any], where: str, prefix: str)
     )
 
 
-def config_from_mapping(algo_cls: type, values: dict[str, Any], where: str) -> Any:
-    """``algo_cls.Config(**values)`` with every value type-checked against the field's type;
-    errors name the field and the allowed fields."""
-    config_cls = algo_cls.Config
-    fields = {f.name for f in dataclasses.fields(config_cls)}
-    hints = typing.get_type_hints(config_cls)
-    kwargs: dict[str, Any] = {}
-    for name, value in values.items():
-        if name not in fields:
-            allowed = sorted(fields) or "none (it has no hyperparameters)"
-            raise ExperimentError(
-                f"{where}: {'her' if name == 'her' else 'params.' + name}: "
-                f"{config_cls.__name__} has no field {name!r}; allowed: {allowed}"
-            )
-        try:
-            kwargs[name] = _coerce(value, hints[name])
-        except (TypeError, ValueError) as exc:
-            raise ExperimentError(f"{where}: params.{name}: {exc}") from None
-    try:
-        return config_cls(**kwargs)
-    except (TypeError, ValueError) as exc:
-        raise ExperimentError(f"{where}: params: {exc}") from None
-
-
-def _coerce(value: Any, kind: Any) -> Any:
-    if kind is HERConfig:
-        if not isinstance(value, str | dict):
-            raise TypeError(f"expected a HER spec like 'future:4' or 'none', got {value!r}")
-        return HERConfig.parse(value)
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise TypeError(f"expected true or false, got {value!r}")
-        return value
-    if kind is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise TypeError(f"expected an integer, got {value!r}")
-        return value
-    if kind is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise TypeError(f"expected a number, got {value!r}")
-        return float(value)
-    if kind is str:
-        if not isinstance(value, str):
-            raise TypeError(f"expected a string, got {value!r}")
-        return value
-    if typing.get_origin(kind) is tuple:
-        (item, *_) = typing.get_args(kind)
-        if not isinstance(value, list):
-            raise TypeError(f"expected an array, got {value!r}")
-        return tuple(_coerce(v, item) for v in value)
-    raise TypeError(f"fields of type {kind} cannot be set from an experiment file")
-
-
 def _check_keys(data: dict[str, Any], allowed: tuple[str, ...], where: str, section: str) -> None:
     unknown = sorted(set(data) - set(allowed))
     if unknown:
-        raise ExperimentError(
+        raise ConfigError(
             f"{where}: {section}: unknown key(s) {unknown}; allowed: {sorted(allowed)}"
         )
 
@@ -385,7 +324,7 @@ def _typed(data: dict[str, Any], key: str, kind: type, where: str, prefix: str, 
     value = data[key]
     if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
         names = {str: "a string", list: "an array", dict: "a table", int: "an integer"}
-        raise ExperimentError(
+        raise ConfigError(
             f"{where}: {prefix}{key}: expected {names.get(kind, kind.__name__)}, got {value!r}"
         )
     return value
@@ -394,5 +333,5 @@ def _typed(data: dict[str, Any], key: str, kind: type, where: str, prefix: str, 
 def _positive(data: dict[str, Any], key: str, where: str, prefix: str, default: int) -> int:
     value = _typed(data, key, int, where, prefix, default)
     if value < 1:
-        raise ExperimentError(f"{where}: {prefix}{key}: expected an integer >= 1, got {value!r}")
+        raise ConfigError(f"{where}: {prefix}{key}: expected an integer >= 1, got {value!r}")
     return value

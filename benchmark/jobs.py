@@ -25,15 +25,13 @@ from typing import Any
 
 import numpy as np
 
+from benchmark.config import job_parts
+from benchmark.loop import make_agent, train
+
 CONFIG_FORMAT = 1
 """Bump when the meaning of a config field changes: old results then get new hashes."""
 
-TRAIN_CSV = ("member", "seed", "episode", "return", "success", "length")
-EVAL_CSV = ("member", "seed", "episode", "success_rate", "mean_return", "mean_steps", "diverged")
 TIMING_CSV = ("episode", "wall_s")
-OUTPUT_FILES = ("train.csv", "eval.csv", "timing.csv", "policy.pt")
-MULTI_AGENT_ENV = "multi_uav_nav_v0"
-"""The PettingZoo env: its jobs add team success and collision columns (benchmark.multi_agent)."""
 
 
 def _jsonable(value: Any) -> Any:
@@ -144,18 +142,6 @@ def _csv_bytes(columns: tuple[str, ...], data: dict[str, np.ndarray]) -> bytes:
     return out.getvalue().encode()
 
 
-def build(config: dict[str, Any]) -> tuple[type, Any, Any]:
-    """The algorithm class, its Config instance and the LoopConfig from a resolved config."""
-    from algorithms import resolve
-    from benchmark.experiments import config_from_mapping
-    from benchmark.loop import LoopConfig
-
-    algo_cls = resolve(config["algo"])
-    algo_config = config_from_mapping(algo_cls, dict(config["algo_config"]), "config.json")
-    loop = LoopConfig(**config["loop"], env_options=dict(config["env_options"]))
-    return algo_cls, algo_config, loop
-
-
 def run_job(
     config: dict[str, Any],
     progress: Callable[[int], None] | None = None,
@@ -165,28 +151,17 @@ def run_job(
     ``progress(n)`` is called after every episode with the number of seeds trained."""
     import torch
 
-    from benchmark.loop import train
-
     torch.set_num_threads(threads)
-    algo_cls, algo_config, loop = build(config)
+    algo_cls, algo_config, loop = job_parts(config)
     seeds = list(config["seeds"])
     started = datetime.now(UTC).isoformat(timespec="seconds")
     t0 = time.perf_counter()
-    wall: list[float] = []
 
     def on_episode(episode: int) -> None:
-        wall.append(time.perf_counter() - t0)
         if progress is not None:
             progress(len(seeds))
 
-    if config["env"] == MULTI_AGENT_ENV:
-        from benchmark import multi_agent
-
-        result = multi_agent.train_multi_agent(algo_cls, algo_config, seeds, loop, on_episode)
-        train_cols, eval_cols = multi_agent.TRAIN_COLUMNS, multi_agent.EVAL_COLUMNS
-    else:
-        result = train(config["env"], algo_cls, algo_config, seeds, loop, on_episode)
-        train_cols, eval_cols = TRAIN_CSV, EVAL_CSV
+    result = train(config["env"], algo_cls, algo_config, seeds, loop, on_episode)
     policy = io.BytesIO()
     torch.save(
         {
@@ -196,13 +171,12 @@ def run_job(
         },
         policy,
     )
+    wall = result.episode_wall_s
+    timing = {"episode": np.arange(len(wall)), "wall_s": np.round(wall, 3)}
     files = {
-        "train.csv": _csv_bytes(train_cols, result.train),
-        "eval.csv": _csv_bytes(eval_cols, result.evaluation),
-        "timing.csv": _csv_bytes(
-            TIMING_CSV,
-            {"episode": np.arange(len(wall)), "wall_s": np.round(np.asarray(wall), 3)},
-        ),
+        "train.csv": _csv_bytes(tuple(result.train), result.train),
+        "eval.csv": _csv_bytes(tuple(result.evaluation), result.evaluation),
+        "timing.csv": _csv_bytes(TIMING_CSV, timing),
         "policy.pt": policy.getvalue(),
     }
     return JobOutput(
@@ -222,20 +196,9 @@ def load_policy(path: str | Path) -> tuple[Any, dict[str, Any]]:
     algorithm object (weights loaded) and the job's config."""
     import torch
 
-    from benchmark.loop import make_agent
-
     blob = torch.load(path, map_location="cpu", weights_only=False)
     config = blob["config"]
-    algo_cls, algo_config, loop = build(config)
-    if config["env"] == MULTI_AGENT_ENV:
-        from benchmark.multi_agent import JointRunner
-
-        runner = JointRunner(1, 1, loop.env_options)
-        obs_space, act_space = runner.spaces()
-        agent = algo_cls(
-            obs_space, act_space, algo_config, config["seeds"], goal_fns=runner.goal_functions()
-        )
-    else:
-        agent = make_agent(algo_cls, algo_config, config["env"], config["seeds"], loop.env_options)
+    algo_cls, algo_config, loop = job_parts(config)
+    agent = make_agent(algo_cls, algo_config, config["env"], config["seeds"], loop.env_options)
     agent.load_state_dict(blob["state"])
     return agent, config

@@ -1,12 +1,16 @@
-"""The episodic off-policy training loop shared by every algorithm (paper Algorithm 1).
+"""The episodic off-policy training loop shared by every algorithm and env (paper Algorithm 1;
+docs/architecture.md section 4).
 
-Each training episode: every member plays one episode in each of its env copies (copies that
-finish early wait, so episode indices stay aligned), the episodes are stored (with HER), then
-the algorithm makes ``updates_per_episode`` gradient steps. Every ``eval_every`` episodes all
-members are evaluated greedily on the same fixed goals.
+Each training episode: every member plays one episode in each of its env copies (through the
+one stepping loop, :func:`benchmark.episodes.play`, exploring), the episodes are stored (with
+HER), then the algorithm makes ``updates_per_episode`` gradient steps. Before training, after
+every ``eval_every`` episodes and after the last, every member is evaluated greedily on the
+same fixed goals (:class:`benchmark.evaluate.Evaluator`). Single-agent envs and the
+multi-UAV env go through the same code; the multi-UAV env only adds columns.
 
-Member independence: copy ``e`` of member ``s`` draws episode ``n``'s goal from a seed derived
-from (member seed, n, e) alone, so a member's data never depends on its population.
+Member independence: copy ``c`` of member ``s`` draws episode ``n``'s goal from a seed derived
+from (member seed, n, c) alone (:func:`algorithms.seeding.train_episode_seed`), so a member's
+data never depends on its population.
 """
 
 from __future__ import annotations
@@ -16,15 +20,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-import envs  # noqa: F401  (registers the ids)
-from algorithms.base import Algorithm, GoalFunctions, HybridActionSpec
-from algorithms.replay import EpisodeBatch
-from benchmark.evaluate import EVAL_SEED, Evaluator
+from algorithms import seeding
+from algorithms.base import Algorithm
+from benchmark.batched import MULTI_AGENT_ENVS, make_envs
+from benchmark.episodes import AgentPolicy, Episodes, member_metrics, play
+from benchmark.evaluate import Evaluator
 
-TRAIN_COLUMNS = ("member", "seed", "episode", "return", "success", "length", "wall_s")
+TRAIN_COLUMNS = ("member", "seed", "episode", "return", "success", "length")
 EVAL_COLUMNS = (
     "member",
     "seed",
@@ -34,6 +38,29 @@ EVAL_COLUMNS = (
     "mean_steps",
     "diverged",
 )
+MULTI_TRAIN_COLUMNS = (
+    "member",
+    "seed",
+    "episode",
+    "return",
+    "success",
+    "team_success",
+    "collision_rate",
+    "length",
+)
+MULTI_EVAL_COLUMNS = (
+    "member",
+    "seed",
+    "episode",
+    "success_rate",
+    "team_success_rate",
+    "collision_rate",
+    "mean_return",
+    "mean_steps",
+    "diverged",
+)
+"""The multi-UAV env's columns: ``success`` is the fraction of UAVs that reached their goal,
+``team_success`` whether all did, ``collision_rate`` the fraction that hit another UAV."""
 
 
 @dataclass(frozen=True)
@@ -49,8 +76,8 @@ class LoopConfig:
     eval_every: int = 10
     """Evaluate before training, after every this many episodes and after the last."""
     eval_goals: int = 100
-    """Goals in the fixed evaluation set."""
-    eval_seed: int = EVAL_SEED
+    """Goals in the fixed evaluation set (joint episodes on the multi-UAV env)."""
+    eval_seed: int = seeding.EVAL_SEED
     env_options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -63,32 +90,34 @@ class LoopConfig:
                 f"updates_per_episode must be an integer >= 0, got {self.updates_per_episode!r}"
             )
 
+    def evaluates_after(self, episode: int) -> bool:
+        """Whether an evaluation follows training episode ``episode`` (0-based)."""
+        return (episode + 1) % self.eval_every == 0 or episode + 1 == self.episodes
+
 
 @dataclass
 class TrainResult:
     train: dict[str, np.ndarray]
-    """Columns of TRAIN_COLUMNS, one row per member and episode."""
+    """One column per name of the env's train columns, one row per member and episode."""
     evaluation: dict[str, np.ndarray]
-    """Columns of EVAL_COLUMNS, one row per member and evaluation point."""
+    """One column per name of the env's eval columns, one row per member and evaluation."""
+    episode_wall_s: np.ndarray
+    """float64 [episodes]: population wall time at the end of each training episode."""
     agent: Algorithm
     diverged: np.ndarray
     wall_s: float
-
-
-def episode_seed(member_seed: int, episode: int, copy: int) -> int:
-    """The env seed of one copy's training episode, from the member's seed alone."""
-    return int(np.random.SeedSequence([member_seed, 7, episode, copy]).generate_state(1)[0])
+    """Wall time of the whole training (s)."""
 
 
 def make_agent(
     algo_cls: type, algo_config: Any, env_id: str, seeds: list[int], env_options: dict[str, Any]
 ) -> Algorithm:
     """An algorithm for ``env_id``, given the env's spaces and goal functions."""
-    env = gym.make(env_id, **env_options)
-    goal_fns = GoalFunctions(
-        env.get_wrapper_attr("compute_reward"), env.get_wrapper_attr("compute_terminated")
-    )
-    return algo_cls(env.observation_space, env.action_space, algo_config, seeds, goal_fns=goal_fns)
+    env = make_envs(env_id, 1, env_options)
+    obs_space, act_space = env.spaces()
+    goal_fns = env.goal_functions()
+    env.close()
+    return algo_cls(obs_space, act_space, algo_config, seeds, goal_fns=goal_fns)
 
 
 class Trainer:
@@ -99,71 +128,35 @@ class Trainer:
     ) -> None:
         self.seeds = list(seeds)
         self.loop = loop
-        self.s, self.e = len(seeds), loop.envs_per_member
+        self.s, self.c = len(seeds), loop.envs_per_member
+        self.envs = make_envs(env_id, self.s * self.c, loop.env_options)
         self.agent = make_agent(algo_cls, algo_config, env_id, self.seeds, loop.env_options)
-        self.vec = gym.make_vec(
-            env_id,
-            num_envs=self.s * self.e,
-            vectorization_mode="vector_entry_point",
-            **loop.env_options,
-        )
-        self.actions = HybridActionSpec(self.vec.single_action_space)
-        self.horizon = int(self.vec.unwrapped.max_episode_steps)
-        space = self.vec.single_observation_space
-        self.d = space["observation"].shape[0]
-        self.g = space["desired_goal"].shape[0]
+        self.policy = AgentPolicy(self.agent, self.envs, explore=True)
         self.evaluator = Evaluator(
             env_id, self.s, loop.eval_goals, loop.eval_seed, loop.env_options
         )
 
-    def collect(self, episode: int) -> tuple[EpisodeBatch, np.ndarray]:
+    def collect(self, episode: int) -> Episodes:
         """Every member plays training episode ``episode`` in each of its copies (exploring);
-        returns the padded episodes and success bool [S, E]."""
-        s, e, d, g, p = self.s, self.e, self.d, self.g, self.actions.num_params
-        obs, _ = self.vec.reset(
-            seed=[episode_seed(seed, episode, c) for seed in self.seeds for c in range(e)]
-        )
-        batch = empty_batch(s, e, self.horizon, d, g, p)
-        batch.observation[:, :, 0] = obs["observation"].reshape(s, e, d)
-        batch.achieved_goal[:, :, 0] = obs["achieved_goal"].reshape(s, e, g)
-        batch.desired_goal[:] = obs["desired_goal"].reshape(s, e, g)
-        done = np.zeros(s * e, dtype=bool)
-        length = np.full(s * e, self.horizon, dtype=np.int64)
-        success = np.zeros(s * e, dtype=bool)
-        for t in range(self.horizon):
-            k, x = self.agent.act(
-                {key: v.reshape(s, e, *v.shape[1:]) for key, v in obs.items()}, True
-            )
-            obs, reward, terminated, truncated, info = self.vec.step(
-                self.actions.to_env(k.reshape(-1), x.reshape(s * e, p))
-            )
-            live = (~done).reshape(s, e)
-            _record(batch, t, live, k, x, obs, reward, terminated, info, s, e, d, g)
-            ended = (terminated | truncated) & ~done
-            length[ended] = t + 1
-            success |= ended & info["is_success"]
-            done |= ended
-            if done.all():
-                break
-        batch.length[:] = length.reshape(s, e)
-        return batch, success.reshape(s, e)
+        the transitions are recorded."""
+        seeds = [
+            seeding.train_episode_seed(seed, episode, c)
+            for seed in self.seeds
+            for c in range(self.c)
+        ]
+        return play(self.envs, self.policy, seeds, record_members=self.s)
 
     def train_episode(self, episode: int) -> dict[str, np.ndarray]:
         """Collect, store (with HER) and update: one episode of Algorithm 1. Returns the
-        per-member training metrics (return, success, length), each [S]."""
-        batch, success = self.collect(episode)
-        self.agent.store_episode(batch)
+        per-member training metrics (:func:`benchmark.episodes.member_metrics`), each [S]."""
+        ep = self.collect(episode)
+        assert ep.transitions is not None
+        self.agent.store_episode(ep.transitions)
         self.agent.update(self.loop.updates_per_episode)
-        steps = np.arange(self.horizon) < batch.length[..., None]
-        returns = np.where(steps, batch.reward, 0.0).sum(-1)
-        return {
-            "return": returns.mean(1),
-            "success": success.mean(1),
-            "length": batch.length.mean(1),
-        }
+        return member_metrics(ep, self.s, self.envs.agents)
 
     def close(self) -> None:
-        self.vec.close()
+        self.envs.close()
         self.evaluator.close()
 
 
@@ -178,92 +171,52 @@ def train(
     """Train a population (one member per seed) and return its metrics."""
     start = time.perf_counter()
     trainer = Trainer(env_id, algo_cls, algo_config, seeds, loop)
+    multi = env_id in MULTI_AGENT_ENVS
+    train_cols = MULTI_TRAIN_COLUMNS if multi else TRAIN_COLUMNS
+    eval_cols = MULTI_EVAL_COLUMNS if multi else EVAL_COLUMNS
     s = trainer.s
-    train_rows: dict[str, list[np.ndarray]] = {c: [] for c in TRAIN_COLUMNS}
-    eval_rows: dict[str, list[np.ndarray]] = {c: [] for c in EVAL_COLUMNS}
-    members = np.arange(s)
-    seed_arr = np.asarray(seeds, dtype=np.int64)
+    ids = {"member": np.arange(s), "seed": np.asarray(seeds, dtype=np.int64)}
+    train_rows: list[dict[str, np.ndarray]] = []
+    eval_rows: list[dict[str, np.ndarray]] = []
+    wall: list[float] = []
+
+    def diverged() -> np.ndarray:
+        return np.asarray(getattr(trainer.agent, "diverged", np.zeros(s, dtype=bool)))
 
     def evaluate(trained: int) -> None:
-        result = trainer.evaluator(trainer.agent)
-        _append(
-            eval_rows,
-            member=members,
-            seed=seed_arr,
-            episode=np.full(s, trained),
-            success_rate=result.success_rate,
-            mean_return=result.mean_return,
-            mean_steps=result.mean_steps,
-            diverged=np.asarray(getattr(trainer.agent, "diverged", np.zeros(s, dtype=bool))),
+        m = trainer.evaluator(trainer.agent)
+        eval_rows.append(
+            {
+                **ids,
+                "episode": np.full(s, trained),
+                "success_rate": m["success"],
+                "team_success_rate": m["team_success"],
+                "collision_rate": m["collision_rate"],
+                "mean_return": m["return"],
+                "mean_steps": m["mean_steps"],
+                "diverged": diverged(),
+            }
         )
 
     evaluate(0)  # the untrained policy: learning curves start at episode 0
     for episode in range(loop.episodes):
         metrics = trainer.train_episode(episode)
-        _append(
-            train_rows,
-            member=members,
-            seed=seed_arr,
-            episode=np.full(s, episode),
-            wall_s=np.full(s, time.perf_counter() - start),
-            **metrics,
-        )
-        if (episode + 1) % loop.eval_every == 0 or episode + 1 == loop.episodes:
+        train_rows.append({**ids, "episode": np.full(s, episode), **metrics})
+        wall.append(time.perf_counter() - start)
+        if loop.evaluates_after(episode):
             evaluate(episode + 1)
         if on_episode is not None:
             on_episode(episode)
     trainer.close()
-    agent = trainer.agent
     return TrainResult(
-        train={c: np.concatenate(train_rows[c]) for c in TRAIN_COLUMNS},
-        evaluation={c: np.concatenate(v) for c, v in eval_rows.items()},
-        agent=agent,
-        diverged=np.asarray(getattr(agent, "diverged", np.zeros(s, dtype=bool))).copy(),
+        train=_columns(train_rows, train_cols),
+        evaluation=_columns(eval_rows, eval_cols),
+        episode_wall_s=np.asarray(wall),
+        agent=trainer.agent,
+        diverged=diverged().copy(),
         wall_s=time.perf_counter() - start,
     )
 
 
-def empty_batch(s: int, e: int, horizon: int, d: int, g: int, p: int) -> EpisodeBatch:
-    """A zeroed, padded batch of one ``horizon``-step episode per member and slot."""
-    return EpisodeBatch(
-        observation=np.zeros((s, e, horizon + 1, d), dtype=np.float32),
-        achieved_goal=np.zeros((s, e, horizon + 1, g), dtype=np.float32),
-        desired_goal=np.zeros((s, e, g), dtype=np.float32),
-        k=np.zeros((s, e, horizon), dtype=np.int64),
-        x=np.zeros((s, e, horizon, p), dtype=np.float32),
-        reward=np.zeros((s, e, horizon), dtype=np.float32),
-        terminated=np.zeros((s, e, horizon), dtype=bool),
-        crashed=np.zeros((s, e, horizon), dtype=bool),
-        length=np.zeros((s, e), dtype=np.int64),
-    )
-
-
-def _record(
-    batch: EpisodeBatch,
-    t: int,
-    live: np.ndarray,
-    k: np.ndarray,
-    x: np.ndarray,
-    obs: dict[str, np.ndarray],
-    reward: np.ndarray,
-    terminated: np.ndarray,
-    info: dict[str, np.ndarray],
-    s: int,
-    e: int,
-    d: int,
-    g: int,
-) -> None:
-    """Write step ``t`` of the copies still in their episode (``live`` [S, E])."""
-    sel = np.nonzero(live)
-    batch.k[:, :, t][sel] = k[sel]
-    batch.x[:, :, t][sel] = x[sel]
-    batch.reward[:, :, t][sel] = reward.reshape(s, e)[sel]
-    batch.terminated[:, :, t][sel] = terminated.reshape(s, e)[sel]
-    batch.crashed[:, :, t][sel] = info["crashed"].reshape(s, e)[sel]
-    batch.observation[:, :, t + 1][sel] = obs["observation"].reshape(s, e, d)[sel]
-    batch.achieved_goal[:, :, t + 1][sel] = obs["achieved_goal"].reshape(s, e, g)[sel]
-
-
-def _append(rows: dict[str, list[np.ndarray]], **columns: np.ndarray) -> None:
-    for key, value in columns.items():
-        rows[key].append(np.asarray(value))
+def _columns(rows: list[dict[str, np.ndarray]], names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    return {name: np.concatenate([np.asarray(row[name]) for row in rows]) for name in names}

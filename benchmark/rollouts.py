@@ -1,104 +1,89 @@
 """Files the figures need that training does not write: greedy trajectories of trained
-policies and the reference policies' scores. ``paper_figures`` reads results only, so these
-are produced here (``python -m benchmark rollouts``) into the results root:
+policies (and, through :mod:`benchmark.references`, the reference scores). ``paper_figures``
+reads results only, so these are produced here (``python -m benchmark rollouts``) into the
+results root:
 
-- ``reference/references.csv``: per env, the scripted controller's and the random policy's
-  success rate, mean steps to goal and mean return on the evaluation goals that every
-  algorithm is evaluated on (``benchmark.evaluate``); the 0 and 1 of normalised scores.
 - ``trajectories/fig5.json``: one greedy episode of fig3's HER-PDQN (seed 0 of its first
   job), started at the centre facing up (the env's start) with the goal in the top-right
   corner, as the paper's Fig. 5.
 - ``trajectories/<env>_<label>.json``: one greedy episode of each run of the ``obstacles``
   experiment that has a policy, on the env's first evaluation goal.
 
-The env has no "goal" reset option (the goal is part of its seeded draw), so for Fig. 5 the
-goal is written into the task state after ``reset`` and the observation recomputed.
+Every trajectory is one greedy episode played through the one stepping loop, each member in
+its own env copy seeded with the first evaluation goal. The env has no "goal" reset option
+(the goal is part of its seeded draw), so for Fig. 5 the goal is written into the task state
+after ``reset`` and the observation recomputed (:meth:`SingleAgentEnvs.reset`).
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
-import envs
-from algorithms.base import HybridActionSpec
-from algorithms.random_agent import RandomAgent, RandomConfig
-from benchmark.evaluate import EVAL_SEED, Evaluator
+from algorithms import seeding
+from benchmark.batched import BatchedEnv, SingleAgentEnvs, make_envs
+from benchmark.episodes import Action, AgentPolicy, Episodes, Observer, play
 from benchmark.jobs import load_policy, slug
 from benchmark.store import atomic_write
 from envs.dynamics import TURN
-from envs.scripted import ScriptedController
 
 FIG5_GOAL = (80.0, 80.0)
 """Fig. 5's goal: the top-right corner of the 200 m field (target area still inside)."""
-REFERENCE_SEEDS = tuple(range(10))
 PARAM_UNITS = ("rad/s^2", "m/s^2")
 
 
-def scripted_on_eval_goals(env_id: str, goals: int, seed: int = EVAL_SEED) -> dict[str, float]:
-    """The scripted controller on the evaluation goals ``seed + j`` (as the Evaluator)."""
-    vec = gym.make_vec(env_id, num_envs=goals, vectorization_mode="vector_entry_point")
-    vec.reset(seed=[seed + j for j in range(goals)])
-    controller = ScriptedController(vec.unwrapped.task)
-    done = np.zeros(goals, dtype=bool)
-    success = np.zeros(goals, dtype=bool)
-    ret = np.zeros(goals)
-    length = np.zeros(goals, dtype=np.int64)
-    step = 0
-    while not done.all():
-        _, reward, terminated, truncated, info = vec.step(controller.act(~done))
-        step += 1
-        ret[~done] += reward[~done]
-        ended = (terminated | truncated) & ~done
-        success |= ended & info["is_success"]
-        length[ended] = step
-        done |= ended
-    vec.close()
-    return {
-        "success_rate": float(success.mean()),
-        "mean_steps": float(length[success].mean()) if success.any() else float("nan"),
-        "mean_return": float(ret.mean()),
-    }
+class _TrajectoryRecorder(Observer):
+    """States and actions of member ``member``'s slots, step by step (for the figures)."""
+
+    def __init__(self, task: Any, first: int, env: BatchedEnv, member: int) -> None:
+        self.task, self.first, self.env, self.member = task, first, env, member
+        self.steps: list[list[dict[str, Any]]] = [[] for _ in range(env.agents)]
+        self.goals: list[list[float]] = []
+        self.layout: tuple[np.ndarray, np.ndarray] | None = None
+
+    def before_step(self, t: int, action: Action, live: np.ndarray) -> None:
+        assert action.k is not None and action.x is not None
+        if t == 0:  # the episode's goals and obstacles (a finished copy is reset later)
+            rows = range(self.first, self.first + self.env.agents)
+            self.goals = [[float(v) for v in self.task.goal[i]] for i in rows]
+            self.layout = tuple(np.array(a) for a in self.task.layout(self.first))
+        k, params = self.env.actions.to_env(action.k[self.member], action.x[self.member])
+        for j in range(self.env.agents):
+            if live[self.member * self.env.agents + j]:
+                kk = int(k[j])
+                param = float(params[kk][j].ravel()[0])
+                self.steps[j].append(_state(self.task, t, self.first + j) | _action(kk, param))
+
+    def after_step(self, t: int, ended: np.ndarray) -> None:
+        for j in range(self.env.agents):
+            if ended[self.member * self.env.agents + j]:
+                self.steps[j].append(_state(self.task, t + 1, self.first + j) | _END)
 
 
-def random_on_eval_goals(env_id: str, goals: int, seed: int = EVAL_SEED) -> dict[str, float]:
-    """The random policy on the same goals, averaged over ``REFERENCE_SEEDS``."""
-    env = gym.make(env_id)
-    agent = RandomAgent(env.observation_space, env.action_space, RandomConfig(), REFERENCE_SEEDS)
+_END = {"k": None, "action": None, "param": None}
+
+
+def _greedy_episode(
+    policy_path: Path, member: int, goal: tuple[float, float] | None
+) -> tuple[dict[str, Any], BatchedEnv, Episodes, _TrajectoryRecorder]:
+    """One greedy episode of every member of a saved population on the first evaluation
+    goal; the recorder holds member ``member``'s states, actions, goals and obstacles."""
+    agent, config = load_policy(policy_path)
+    s = agent.num_members
+    env = make_envs(config["env"], s, config["env_options"])
+    if isinstance(env, SingleAgentEnvs):  # copy `member` of one batched task
+        task, first = env.task, member
+    else:  # the multi-UAV env: the UAVs of copy `member` are rows 0..N-1 of its own task
+        task, first = env.envs[member].unwrapped._task, 0
+    goals = None if goal is None else np.tile(np.asarray(goal, dtype=np.float64), (s, 1))
+    seeds = [seeding.EVAL_SEED] * s
+    recorder = _TrajectoryRecorder(task, first, env, member)
+    ep = play(env, AgentPolicy(agent, env, explore=False), seeds, observer=recorder, goals=goals)
     env.close()
-    evaluator = Evaluator(env_id, len(REFERENCE_SEEDS), goals, seed)
-    result = evaluator(agent)
-    evaluator.close()
-    return {
-        "success_rate": float(result.success_rate.mean()),
-        "mean_steps": float(np.nanmean(result.mean_steps))
-        if np.isfinite(result.mean_steps).any()
-        else float("nan"),
-        "mean_return": float(result.mean_return.mean()),
-    }
-
-
-def write_references(root: Path, goals: int = 100) -> Path:
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["env", "policy", "success_rate", "mean_steps", "mean_return", "episodes"])
-    for env_id in envs.ENV_IDS:
-        for policy, fn in (("scripted", scripted_on_eval_goals), ("random", random_on_eval_goals)):
-            r = fn(env_id, goals)
-            writer.writerow(
-                [env_id, policy]
-                + [repr(round(r[k], 6)) for k in ("success_rate", "mean_steps", "mean_return")]
-                + [goals]
-            )
-    path = root / "reference" / "references.csv"
-    atomic_write(path, out.getvalue().encode())
-    return path
+    return config, env, ep, recorder
 
 
 def greedy_trajectory(
@@ -106,30 +91,12 @@ def greedy_trajectory(
 ) -> dict[str, Any]:
     """One greedy episode of member ``member`` of a saved population, on the first
     evaluation goal of its env (or on ``goal``), as the JSON the figures read."""
-    agent, config = load_policy(policy_path)
-    env = gym.make(config["env"], **config["env_options"])
-    actions = HybridActionSpec(env.action_space)
-    obs, _ = env.reset(seed=EVAL_SEED)
-    task = env.unwrapped.task
-    if goal is not None:
-        task.goal[0] = np.asarray(goal, dtype=np.float64)
-        obs = {key: value[0] for key, value in task.observe().items()}
-    circles, rects = task.layout(0)
-    steps: list[dict[str, Any]] = []
-    s = agent.num_members
-    success = False
-    for t in range(int(env.spec.max_episode_steps)):
-        batch = {k: np.broadcast_to(v, (s, 1, *v.shape)).copy() for k, v in obs.items()}
-        k_all, x_all = agent.act(batch, False)
-        k, params = actions.to_env(k_all[member], x_all[member])
-        kk = int(k[0])
-        steps.append(_state(task, t) | _action(kk, float(params[kk][0].ravel()[0])))
-        obs, _, terminated, truncated, info = env.step((kk, tuple(p[0] for p in params)))
-        if terminated or truncated:
-            success = bool(info["is_success"])
-            break
-    steps.append(_state(task, len(steps)) | {"k": None, "action": None, "param": None})
-    env.close()
+    config, env, ep, recorder = _greedy_episode(policy_path, member, goal)
+    task = env.task
+    (uav,) = recorder.steps
+    (goal_xy,) = recorder.goals
+    assert recorder.layout is not None
+    circles, rects = recorder.layout
     return {
         "name": "",
         "env": config["env"],
@@ -138,15 +105,15 @@ def greedy_trajectory(
         "seed": int(config["seeds"][member]),
         "field_half_size": float(task.cfg.field_half_size),
         "goal_radius": float(task.cfg.goal_radius),
-        "start": [float(v) for v in steps[0]["xy"]],
-        "goal": [float(v) for v in task.goal[0]],
+        "start": [float(uav[0]["x"]), float(uav[0]["y"])],
+        "goal": goal_xy,
         "obstacles": {
             "circles": np.asarray(circles, dtype=float).reshape(-1, 3).tolist(),
             "rects": np.asarray(rects, dtype=float).reshape(-1, 4).tolist(),
         },
-        "success": success,
-        "length": len(steps) - 1,
-        "steps": [{k: v for k, v in st.items() if k != "xy"} for st in steps],
+        "success": bool(ep.success[member]),
+        "length": len(uav) - 1,
+        "steps": [{k: v for k, v in st.items() if k != "xy"} for st in uav],
     }
 
 
@@ -212,61 +179,33 @@ def write_trajectories(root: Path) -> list[Path]:
 def joint_trajectory(policy_path: Path, member: int = 0) -> dict[str, Any]:
     """One greedy joint episode of a multi-UAV population's member on the first evaluation
     episode: per UAV its goal, outcome and states (``steps`` as in ``greedy_trajectory``)."""
-    from envs.multi_uav_nav_v0 import parallel_env
-
-    agent, config = load_policy(policy_path)
-    env = parallel_env(**config["env_options"])
-    names = list(env.possible_agents)
-    actions = HybridActionSpec(env.action_space(names[0]))
-    obs, _ = env.reset(seed=EVAL_SEED)
-    task = env.unwrapped._task
-    uavs = [
-        {"agent": a, "goal": [float(v) for v in task.goal[j]], "success": False, "collided": False}
-        for j, a in enumerate(names)
-    ]
-    steps: list[list[dict[str, Any]]] = [[] for _ in names]
-    last = {a: obs[a] for a in names}
-    s = agent.num_members
-    for t in range(int(env.max_cycles)):
-        batch = {
-            key: np.broadcast_to(
-                np.stack([last[a][key] for a in names]), (s, len(names), *last[names[0]][key].shape)
-            ).copy()
-            for key in ("observation", "achieved_goal", "desired_goal")
-        }
-        k_all, x_all = agent.act(batch, False)
-        k, params = actions.to_env(k_all[member], x_all[member])
-        acts = {}
-        for j, a in enumerate(names):
-            if a not in env.agents:
-                continue
-            kk = int(k[j])
-            steps[j].append(_state(task, t, j) | _action(kk, float(params[kk][j].ravel()[0])))
-            acts[a] = (kk, tuple(p[j] for p in params))
-        flying = list(acts)
-        obs, _, term, trunc, info = env.step(acts)
-        for a in flying:
-            j = names.index(a)
-            last[a] = obs[a]
-            uavs[j]["success"] |= bool(info[a]["is_success"])
-            uavs[j]["collided"] |= bool(info[a]["collided"])
-            if term[a] or trunc[a]:
-                steps[j].append(_state(task, t + 1, j) | {"k": None, "action": None, "param": None})
-        if not env.agents:
-            break
-    for j, uav in enumerate(uavs):
-        uav["steps"] = [{k: v for k, v in st.items() if k != "xy"} for st in steps[j]]
-        uav["length"] = len(steps[j]) - 1
+    config, env, ep, recorder = _greedy_episode(policy_path, member, None)
+    first, n = env.envs[member], env.agents
+    slots = slice(member * n, (member + 1) * n)
+    uavs = []
+    for j, name in enumerate(env.names):
+        uav_steps = [{k: v for k, v in st.items() if k != "xy"} for st in recorder.steps[j]]
+        uavs.append(
+            {
+                "agent": name,
+                "goal": recorder.goals[j],
+                "success": bool(ep.success[slots][j]),
+                "collided": bool(ep.flags["collided"][slots][j]),
+                "steps": uav_steps,
+                "length": len(uav_steps) - 1,
+            }
+        )
+    cfg = first.config
     return {
         "name": "",
         "env": config["env"],
         "experiment": config["experiment"],
         "label": config["label"],
         "seed": int(config["seeds"][member]),
-        "n_agents": len(names),
-        "field_half_size": float(env.config.field_half_size),
-        "goal_radius": float(env.config.goal_radius),
-        "collision_distance": float(env.config.collision_distance),
+        "n_agents": n,
+        "field_half_size": float(cfg.field_half_size),
+        "goal_radius": float(cfg.goal_radius),
+        "collision_distance": float(cfg.collision_distance),
         "team_success": all(u["success"] for u in uavs),
         "uavs": uavs,
     }

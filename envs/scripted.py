@@ -6,13 +6,13 @@ steps as the turn-rate bound allows, then accelerate at full power. On envs with
 target point is a look-ahead point on a shortest path through a grid whose cells near an
 obstacle or the field edge are blocked (Dijkstra from the goal, ``scipy.sparse.csgraph``).
 
-:func:`random_actions` draws the uniform random policy, the floor of the same tables.
+:func:`random_actions` draws the uniform random policy, the floor of the same tables. Both are
+played on every env by :mod:`benchmark.references` (``python -m benchmark references``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
@@ -207,78 +207,3 @@ def random_actions(
         for b in bounds
     ]
     return k, (x[0], x[1])
-
-
-@dataclass(frozen=True)
-class RolloutResult:
-    """Outcome of the first episode of every copy."""
-
-    env_id: str
-    policy: str
-    episodes: int
-    success_rate: float
-    crash_rate: float
-    mean_steps_to_goal: float
-    """Mean episode length over the successful episodes (NaN if none)."""
-
-
-def first_episodes(env_id: str, policy: str, episodes: int, seed: int = 0) -> RolloutResult:
-    """Play one episode per copy of ``env_id`` (``episodes`` copies of its vector env, seeded
-    ``seed``, goals ``seed .. seed + episodes - 1``) with ``policy`` ``"scripted"`` or
-    ``"random"``, and report success, crashes and steps to goal."""
-    import gymnasium as gym
-
-    import envs  # noqa: F401  (registers the ids)
-
-    if policy not in ("scripted", "random"):
-        raise ValueError(f"policy={policy!r} is not allowed; choose 'scripted' or 'random'")
-    vec = gym.make_vec(env_id, num_envs=episodes, vectorization_mode="vector_entry_point")
-    vec.reset(seed=seed)
-    task = vec.unwrapped.task
-    controller = ScriptedController(task)
-    rng = np.random.default_rng(seed)
-    done = np.zeros(episodes, dtype=bool)
-    success = np.zeros(episodes, dtype=bool)
-    crash = np.zeros(episodes, dtype=bool)
-    length = np.zeros(episodes, dtype=np.int64)
-    step = 0
-    while not done.all():
-        if policy == "scripted":
-            action = controller.act(~done)
-        else:
-            action = random_actions(rng, episodes, task.dyn.parameter_bounds)
-        _, _, terminated, truncated, info = vec.step(action)
-        step += 1
-        ended = (terminated | truncated) & ~done
-        success |= ended & info["is_success"]
-        crash |= ended & info["crashed"]
-        length[ended] = step
-        done |= ended
-    vec.close()
-    steps = float(length[success].mean()) if success.any() else float("nan")
-    return RolloutResult(env_id, policy, episodes, success.mean(), crash.mean(), steps)
-
-
-def main() -> None:
-    """Print the scripted and random policies' first-episode results on every env."""
-    import argparse
-
-    import envs
-
-    parser = argparse.ArgumentParser(description=main.__doc__)
-    parser.add_argument("--episodes", type=int, default=1000)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
-    print("| env | policy | episodes | success | crash | mean steps to goal |")
-    print("| --- | --- | ---: | ---: | ---: | ---: |")
-    for env_id in envs.ENV_IDS:
-        for policy in ("scripted", "random"):
-            r = first_episodes(env_id, policy, args.episodes, args.seed)
-            print(
-                f"| `{env_id}` | {policy} | {r.episodes} | {r.success_rate:.3f} | "
-                f"{r.crash_rate:.3f} | {r.mean_steps_to_goal:.1f} |"
-            )
-
-
-if __name__ == "__main__":
-    main()

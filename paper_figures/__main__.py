@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         log = build_figures(results, out)
         print(f"figures: {len(log.made)} written to {out}, {len(log.skipped)} skipped")
     if args.command in ("tables", "report", "all"):
-        from paper_figures.tables import multi_agent_missing
+        from paper_figures.views import multi_agent_missing
 
         why = multi_agent_missing(results)
         if why:

@@ -1,8 +1,11 @@
 """Load a results root (``results/`` by default) into tidy pandas frames.
 
-Only files are read (DESIGN data flow): ``runs/<experiment>/<env>/<label>/<hash>/`` folders
-with ``DONE`` (config.json, manifest.json, train.csv, eval.csv), ``reference/references.csv``
-and ``trajectories/*.json``. No env, algorithm or benchmark code is imported.
+Only files are read (data flow: docs/architecture.md section 1):
+``runs/<experiment>/<env>/<label>/<hash>/`` folders with ``DONE`` (config.json,
+manifest.json, train.csv, eval.csv), ``reference/references.csv`` and
+``trajectories/*.json``. No env, algorithm or benchmark code is imported. Settings (HER's m,
+the number of UAVs, ...) come from config.json, never from run labels. The runs of one
+experiment are selected from the loaded :class:`Results` by :mod:`paper_figures.views`.
 
 A run is ``(experiment, env, label)``; its seeds may be spread over several job folders
 (seed groups), whose rows are concatenated. If two finished jobs of one run hold the same
@@ -26,14 +29,14 @@ config.json ``env_options``. Their trajectories (``trajectories/multi_<label>.js
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from paper_figures.style import algo_name, sort_labels
+from paper_figures.style import algo_name
 
 KEYS = ["experiment", "env", "label"]
 """Columns identifying a run."""
@@ -338,7 +341,9 @@ Docs = dict[str, dict[str, Any]]
 
 def all_trajectories(root: Path, warnings: list[str] | None = None) -> tuple[Docs, Docs]:
     """``(single-UAV, multi-UAV)`` trajectory documents of ``trajectories/*.json`` by file
-    stem (see :func:`load_trajectories`, :func:`load_multi_trajectories`)."""
+    stem, in sorted order. A file that is not valid JSON, lacks one of :data:`TRAJECTORY_KEYS`
+    (multi-UAV: :data:`MULTI_TRAJECTORY_KEYS`, a UAV :data:`UAV_KEYS`) or has a step lacking x,
+    y, heading, k or action is left out with a warning appended to ``warnings``."""
     single: Docs = {}
     multi: Docs = {}
     for path in sorted((Path(root) / "trajectories").glob("*.json")):
@@ -369,86 +374,3 @@ def all_trajectories(root: Path, warnings: list[str] | None = None) -> tuple[Doc
             continue
         (multi if _is_multi(data) else single)[path.stem] = data
     return single, multi
-
-
-def load_trajectories(root: Path, warnings: list[str] | None = None) -> Docs:
-    """Single-UAV ``trajectories/*.json`` (no ``uavs`` list) by their file stem, in sorted
-    order. A file that is not valid JSON or lacks one of :data:`TRAJECTORY_KEYS` (or whose
-    steps lack x, y, heading, k, action) is left out with a warning appended to ``warnings``."""
-    return all_trajectories(root, warnings)[0]
-
-
-def load_multi_trajectories(root: Path, warnings: list[str] | None = None) -> Docs:
-    """Multi-UAV ``trajectories/*.json`` (with a ``uavs`` list, e.g. ``multi_HER-PDQN_n=3``)
-    by their file stem, sorted. One lacking :data:`MULTI_TRAJECTORY_KEYS`, a UAV lacking
-    :data:`UAV_KEYS` or a step lacking x, y, heading, k, action is left out with a warning."""
-    return all_trajectories(root, warnings)[1]
-
-
-@dataclass(frozen=True)
-class View:
-    """The runs of one experiment, possibly taken from an experiment that includes it."""
-
-    experiment: str
-    """The experiment asked for (e.g. ``"fig3"``)."""
-    source: str
-    """The experiment the rows come from (``"fig3"``, or e.g. ``"quick"``)."""
-    runs: pd.DataFrame
-    train: pd.DataFrame
-    eval: pd.DataFrame
-    seeds: pd.DataFrame
-
-    @property
-    def note(self) -> str:
-        if self.source == self.experiment:
-            return ""
-        return f"runs '{self.experiment}/...' of experiment '{self.source}'"
-
-    def labels(self, env: str | None = None) -> list[str]:
-        runs = self.runs if env is None else self.runs[self.runs["env"] == env]
-        return sort_labels(runs["label"])
-
-    def envs(self) -> list[str]:
-        return sorted(self.runs["env"].unique())
-
-    def with_display(self) -> View:
-        return replace(
-            self,
-            runs=assign_display(self.runs),
-            train=assign_display(self.train),
-            eval=assign_display(self.eval),
-            seeds=assign_display(self.seeds),
-        )
-
-
-def experiments(results: Results) -> list[str]:
-    """Experiments with finished jobs, sorted."""
-    return sorted(results.runs["experiment"].unique())
-
-
-def select(results: Results, experiment: str, fallback: bool = True) -> View | None:
-    """The runs of ``experiment``; if it has none and ``fallback`` is set, the runs labelled
-    ``"<experiment>/..."`` of the first (sorted) experiment that includes it (e.g. ``quick``),
-    with their legend names recomputed among themselves. None if neither exists."""
-
-    def part(df: pd.DataFrame, mask: pd.Series) -> pd.DataFrame:
-        return df[mask].reset_index(drop=True)
-
-    frames = (results.runs, results.train, results.eval, results.seeds)
-    masks = [df["experiment"] == experiment for df in frames]
-    if masks[0].any():
-        return View(
-            experiment, experiment, *(part(d, m) for d, m in zip(frames, masks, strict=True))
-        )
-    if not fallback:
-        return None
-    prefix = experiment + "/"
-    hosts = sorted(
-        results.runs.loc[results.runs["label"].str.startswith(prefix), "experiment"].unique()
-    )
-    if not hosts:
-        return None
-    host = hosts[0]
-    masks = [(df["experiment"] == host) & df["label"].str.startswith(prefix) for df in frames]
-    view = View(experiment, host, *(part(d, m) for d, m in zip(frames, masks, strict=True)))
-    return view.with_display()

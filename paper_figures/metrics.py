@@ -14,19 +14,18 @@ Conventions (used everywhere):
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 
 from paper_figures import stats
-from paper_figures.load import KEYS, MULTI_AGENT_ENVS, View, reference
+from paper_figures.load import KEYS, MULTI_AGENT_ENVS, reference
 from paper_figures.style import label_key
+from paper_figures.views import View
 
 BOOTSTRAP_SEED = 0
 REPS = 2000
-CONFIDENCE = 0.95
 THRESHOLD = 0.9
 """Success rate of "episodes until 90 % success"."""
 SMOOTH_WINDOW = 10
@@ -154,10 +153,9 @@ def all_run_stats(view: View, refs: pd.DataFrame | None) -> list[RunStats]:
     return [run_stats(view, env, label, refs) for env in view.envs() for label in view.labels(env)]
 
 
-def find_run(view: View, display: str, env: str | None = None) -> tuple[str, str] | None:
-    """``(env, label)`` of the run shown as ``display`` (first env if ``env`` is None)."""
-    runs = view.runs if env is None else view.runs[view.runs["env"] == env]
-    hits = runs[runs["display"] == display].sort_values(KEYS)
+def find_run(view: View, display: str) -> tuple[str, str] | None:
+    """``(env, label)`` of the run shown as ``display`` (its first env), None if absent."""
+    hits = view.runs[view.runs["display"] == display].sort_values(KEYS)
     if hits.empty:
         return None
     return str(hits["env"].iloc[0]), str(hits["label"].iloc[0])
@@ -306,15 +304,23 @@ def multi_run_stats(view: View, env: str, label: str) -> MultiRunStats:
 
 
 def n_agents(view: View, env: str, label: str) -> float:
-    """The run's number of UAVs: config.json ``env_options.n_agents``, else ``n=<int>`` in its
-    label, else NaN."""
-    runs = run_rows(view.runs, env, label)
-    values = runs["n_agents"].to_numpy(dtype=np.float64) if "n_agents" in runs else np.array([])
+    """The run's number of UAVs: config.json ``env_options.n_agents`` (never read from the
+    label), NaN if its config has none."""
+    return _setting(view, env, label, "n_agents")
+
+
+def her_m(view: View, env: str, label: str) -> float:
+    """The run's HER m (relabelled goals per transition): config.json
+    ``algo_config.her.m`` (never read from the label), NaN if it has no HER config."""
+    return _setting(view, env, label, "her_m")
+
+
+def _setting(view: View, env: str, label: str, column: str) -> float:
+    """A numeric config setting of the run (column of the run table): its largest finite
+    value over the run's jobs, NaN if none has one."""
+    values = run_rows(view.runs, env, label)[column].to_numpy(dtype=np.float64)
     values = values[np.isfinite(values)]
-    if values.size:
-        return float(values.max())
-    found = re.search(r"\bn=(\d+)\b", label)
-    return float(found.group(1)) if found else float("nan")
+    return float(values.max()) if values.size else float("nan")
 
 
 def multi_sort_key(s: MultiRunStats) -> tuple:

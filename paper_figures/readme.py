@@ -19,11 +19,11 @@ import pandas as pd
 
 SECTIONS = ("claims", "summary", "multi_agent", "reproduce")
 SUMMARY_EXPERIMENTS = ("fig3", "fig4", "baselines")
+"""Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``);
+if none of them has results, every experiment but ``multi_agent`` is shown."""
 REPRODUCE_EXPERIMENTS = ("fig3", "fig4", "obstacles", "baselines", "multi_agent")
 """What ``make reproduce`` trains (the Makefile's EXPERIMENTS); other experiments in the
 results root (e.g. a sweep) are left out of the README's cost table."""
-"""Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``);
-if none of them has results, every experiment but ``multi_agent`` is shown."""
 MULTI_AGENT = "multi_agent"
 """Its own section (team and individual success); never in the summary."""
 

@@ -15,20 +15,18 @@ from pathlib import Path
 
 import pandas as pd
 
-from paper_figures.load import Results, experiments
-from paper_figures.tables import (
+from paper_figures.claims import claims
+from paper_figures.formatting import env_name, fmt, markdown_table
+from paper_figures.load import Results
+from paper_figures.multi_uav_table import multi_markdown
+from paper_figures.summary_table import (
     SUMMARY_HEADER,
     SUMMARY_NOTES,
-    claims,
-    env_name,
-    fmt,
-    markdown_table,
-    multi_agent_missing,
-    multi_markdown,
     summary_display_rows,
     summary_stats,
-    write_tables,
 )
+from paper_figures.tables import write_tables
+from paper_figures.views import experiments, multi_agent_missing
 
 FIGURE_ORDER = (
     "fig3",

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import shutil
 from pathlib import Path
 
 import matplotlib
@@ -10,11 +12,19 @@ import matplotlib.image as mpimg
 import pytest
 from matplotlib.patches import Circle
 from matplotlib.quiver import Quiver
+from synthetic_store import (
+    make_trajectory,
+    multi_agent_store,
+    paper_like_store,
+    write_job,
+    write_trajectory,
+)
 
-from paper_figures import figures, style
+from paper_figures import aggregates, figures, multi_uav, style, trajectories
 from paper_figures.__main__ import main
 from paper_figures.load import load_results
-from paper_figures.synthetic import multi_agent_store, paper_like_store, write_job
+from paper_figures.plotting import Unbacked
+from paper_figures.views import trajectory_run_missing
 
 ENV = "PAMDP/UAVNav-v0"
 
@@ -80,8 +90,8 @@ def test_figures_are_byte_identical_for_the_same_inputs(built, tmp_path: Path) -
     root, first, _ = built
     results = load_results(root)
     again = tmp_path / "again"
-    figures.fig5(results, again)
-    figures.aggregate(results, again, "obstacles", formats=("png",))  # bootstrap CI bands
+    trajectories.fig5(results, again)
+    aggregates.aggregate(results, again, "obstacles", formats=("png",))  # bootstrap CI bands
     for name in ("fig5.png", "fig5.pdf", "aggregate_obstacles.png"):
         assert (again / name).read_bytes() == (first / name).read_bytes(), name
 
@@ -115,6 +125,76 @@ def test_cli_on_an_including_experiment_skips_what_is_missing(tmp_path: Path, ca
     assert "raw success rates" in captions["aggregate_quick"]
     assert "references.csv missing" in captions["aggregate_quick"]
     assert main(["figures", "--results", str(tmp_path / "nothing")]) == 2
+
+
+# --------------------------------------------------------------- trajectories and runs
+def test_trajectories_are_drawn_only_for_runs_in_the_store(tmp_path: Path, capsys) -> None:
+    """A fresh clone that trained fig3 and fig4 only, with trajectory files of other runs left
+    in trajectories/ (obstacles, multi-UAV, a seed the store lacks): those are skipped with the
+    reason and a warning; the trajectories of runs in the store are drawn."""
+    root = paper_like_store(tmp_path / "results")
+    shutil.rmtree(root / "runs" / "obstacles")
+    multi = multi_agent_store(tmp_path / "multi")
+    shutil.copytree(multi / "trajectories", root / "trajectories", dirs_exist_ok=True)
+    actions = [("turn", 0.5)] + [("forward", 1.0)] * 10
+    other_seed = make_trajectory(actions, name="UAVNav-v0_P-DQN", label="P-DQN")
+    write_trajectory(root, {**other_seed, "seed": 7})  # fig3's P-DQN ran seeds 0, 1, 2
+    in_store = make_trajectory(
+        actions, name="UAVNav-v0_HER-PDQN_m=8", experiment="fig4", label="HER-PDQN m=8"
+    )
+    write_trajectory(root, {**in_store, "seed": 2})
+    out = tmp_path / "figs"
+    assert main(["figures", "--results", str(root), "--out", str(out)]) == 0
+    printed = capsys.readouterr()
+    doc = json.loads((out / "figures.json").read_text())
+    made = {f["name"] for f in doc["figures"]}
+    skipped = {s["name"]: s["reason"] for s in doc["skipped"]}
+    assert {"fig5", "trajectories_UAVNav-v0_HER-PDQN_m=8"} <= made
+    assert (out / "trajectories_UAVNav-v0_HER-PDQN_m=8.png").is_file()
+    stale = [
+        "trajectories_UAVNavObstacles-v0_HER-PDQN",
+        "trajectories_UAVNav-v0_P-DQN",
+        "multi_agent_episode_HER-PDQN_n=2",
+        "multi_agent_episode_HER-PDQN_n=3",
+    ]
+    for name in stale:
+        assert name in skipped and name not in made, name
+        assert not list(out.glob(f"{name}.*")), name
+        assert f"warning: {name}: {skipped[name]}" in printed.err, name
+    assert skipped["trajectories_UAVNavObstacles-v0_HER-PDQN"] == (
+        "trajectories/UAVNavObstacles-v0_HER-PDQN.json not drawn: its run (obstacles / "
+        "PAMDP/UAVNavObstacles-v0 / HER-PDQN, seed 0) has no finished job in this results store"
+    )
+    assert skipped["trajectories_UAVNav-v0_P-DQN"].endswith(
+        "its run (fig3 / PAMDP/UAVNav-v0 / P-DQN, seed 7) has no finished job with seed 7 in "
+        "this results store"
+    )
+    assert "multi_HER-PDQN_n=3.json not drawn" in skipped["multi_agent_episode_HER-PDQN_n=3"]
+    assert skipped["multi_agent_curves"] == "experiment 'multi_agent' has no finished jobs"
+    assert "warning: multi_agent_curves" not in printed.err  # an ordinary skip
+
+
+def test_trajectory_run_missing_checks_experiment_env_label_and_seed(built, tmp_path) -> None:
+    root, _, _ = built
+    results = load_results(root)
+    fig5 = results.trajectories["fig5"]  # fig3 / UAVNav-v0 / HER-PDQN, seed 0
+    assert trajectory_run_missing(results, fig5) is None
+    assert trajectory_run_missing(results, {**fig5, "label": "P-DQN 1000"}) is None
+    for key, value in (
+        ("experiment", "quick"),
+        ("env", "PAMDP/UAVNavWall-v0"),  # obstacles has it, fig3 does not
+        ("label", "HER-PDQN m=2"),  # fig4's
+    ):
+        why = trajectory_run_missing(results, {**fig5, key: value})
+        assert why is not None and "has no finished job in this results store" in why, key
+    assert "with seed 3" in str(trajectory_run_missing(results, {**fig5, "seed": 3}))
+    unnamed = {k: v for k, v in fig5.items() if k not in ("label", "seed")}
+    assert trajectory_run_missing(results, unnamed) == "it does not record its run's label, seed"
+    # fig5 of a run the store lacks is skipped like any other trajectory figure
+    stale = dataclasses.replace(results, trajectories={"fig5": {**fig5, "seed": 3}})
+    with pytest.raises(Unbacked, match=r"trajectories/fig5.json not drawn: .*seed 3"):
+        trajectories.fig5(stale, tmp_path)
+    assert not list(tmp_path.glob("fig5.*"))
 
 
 def test_style_colours_and_order_are_fixed() -> None:
@@ -187,8 +267,8 @@ def test_multi_agent_captions_state_style_and_outcomes(multi_built) -> None:
 def test_multi_agent_figures_are_byte_identical(multi_built, tmp_path: Path) -> None:
     root, first, _ = multi_built
     results = load_results(root)
-    figures.multi_agent_curves(results, tmp_path)
-    figures.multi_episode_figure(results, tmp_path, "multi_HER-PDQN_n=3")
+    multi_uav.multi_agent_curves(results, tmp_path)
+    multi_uav.multi_episode_figure(results, tmp_path, "multi_HER-PDQN_n=3")
     for name in ("multi_agent_curves", "multi_agent_episode_HER-PDQN_n=3"):
         for ext in ("png", "pdf"):
             path = f"{name}.{ext}"
@@ -201,7 +281,7 @@ def test_multi_episode_draws_per_uav_colours_crosses_and_sparse_headings(multi_b
     with matplotlib.rc_context(style.RC):
         fig = style.figure(style.SINGLE_COLUMN, 4.2)
         ax = fig.subplots()
-        figures.draw_multi_episode(ax, doc)
+        multi_uav.draw_multi_episode(ax, doc)
     crosses = [line for line in ax.lines if line.get_marker() == "X"]
     assert len(crosses) == 2  # uav_1 and uav_2 collided, uav_0 did not
     assert {c.get_color() for c in crosses} == {style.uav_colour(1), style.uav_colour(2)}
@@ -221,9 +301,9 @@ def test_multi_episode_draws_per_uav_colours_crosses_and_sparse_headings(multi_b
         "uav_1: collided (9 steps)",
         "uav_2: collided (9 steps)",
     ]
-    assert figures.uav_outcome(doc["uavs"][0], 100.0) == "reached"
+    assert multi_uav.uav_outcome(doc["uavs"][0], 100.0) == "reached"
     timeout = {"success": False, "collided": False, "steps": [{"x": 0.0, "y": 0.0}]}
-    assert figures.uav_outcome(timeout, 100.0) == "timeout"
+    assert multi_uav.uav_outcome(timeout, 100.0) == "timeout"
 
 
 def test_multi_agent_skips_are_stated(tmp_path: Path, capsys) -> None:

@@ -8,7 +8,6 @@ A change meant to alter numbers (a bug fix, a new default) rerecords them with
 from __future__ import annotations
 
 import difflib
-from pathlib import Path
 
 import pytest
 from golden.record import DATA, produce

@@ -11,7 +11,7 @@ import torch
 
 import algorithms
 from algorithms.base import OffPolicyConfig
-from algorithms.replay import HERConfig
+from algorithms.her import HERConfig
 from benchmark.loop import LoopConfig, train
 
 ENV_ID = "PAMDP/UAVNav-v0"

@@ -8,63 +8,72 @@ import numpy as np
 import pytest
 import torch
 
-from algorithms import REGISTRY
-from algorithms.base import OffPolicyConfig, member_rngs
+from algorithms import REGISTRY, seeding
+from algorithms.base import OffPolicyConfig
+from algorithms.her import HERConfig
 from algorithms.random_agent import RandomConfig
-from algorithms.replay import HERConfig, PopulationReplay
+from algorithms.replay import PopulationReplay
 from benchmark import experiments
-from benchmark.loop import LoopConfig
-from benchmark.multi_agent import JointRunner, episode_metrics, train_multi_agent
+from benchmark.batched import MultiAgentEnvs
+from benchmark.episodes import AgentPolicy, member_metrics, play
+from benchmark.loop import LoopConfig, train
 
+ENV = "multi_uav_nav_v0"
 OPTIONS = {"n_agents": 3, "start_radius": 8.0, "collision_distance": 5.0}
 """Close starts, so random flights collide often (UAVs 9.5 m apart)."""
 
 
 def _random_episodes(copies: int, seed: int = 0):
-    runner = JointRunner(1, copies, OPTIONS)
+    runner = MultiAgentEnvs(copies, OPTIONS)
     obs_space, act_space = runner.spaces()
     agent = REGISTRY["random"](obs_space, act_space, RandomConfig(), [seed])
-    return runner, runner.play(agent, list(range(100 + seed, 100 + seed + copies)), True)
+    policy = AgentPolicy(agent, runner, explore=True)
+    seeds = list(range(100 + seed, 100 + seed + copies))
+    return runner, play(runner, policy, seeds, record_members=1)
 
 
 def test_per_uav_outcomes_add_up_to_the_team_metrics() -> None:
     runner, ep = _random_episodes(copies=30)
-    assert ep.collided.any(), "the close start should produce collisions"
+    n = runner.agents
+    collided = ep.flags["collided"].reshape(30, n)
+    success = ep.success.reshape(30, n)
+    assert collided.any(), "the close start should produce collisions"
     crash = runner.envs[0].config.crash_reward
     for c in range(30):
-        for j in range(runner.n):
-            length, ret = int(ep.length[0, c, j]), float(ep.returns[0, c, j])
-            if ep.success[0, c, j]:  # -1 per step, 0 on the last
+        for j in range(n):
+            length, ret = int(ep.length[c * n + j]), float(ep.returns[c * n + j])
+            if success[c, j]:  # -1 per step, 0 on the last
                 assert ret == -(length - 1)
             elif ret < -length:  # crashed on its last step
                 assert ret == -(length - 1) + crash
             else:  # flew until the time limit
                 assert length == runner.horizon and ret == -length
         # a collision involves two UAVs
-        assert ep.collided[0, c].sum() != 1
-    m = episode_metrics(ep)
-    assert m["success"][0] == pytest.approx(ep.success.mean())
-    assert m["team_success"][0] == pytest.approx(ep.success.all(axis=2).mean())
+        assert collided[c].sum() != 1
+    m = member_metrics(ep, 1, n)
+    assert m["success"][0] == pytest.approx(success.mean())
+    assert m["team_success"][0] == pytest.approx(success.all(axis=1).mean())
     assert m["team_success"][0] <= m["success"][0]
-    assert m["collision_rate"][0] == pytest.approx(ep.collided.mean())
+    assert m["collision_rate"][0] == pytest.approx(collided.mean())
 
 
 def test_her_keeps_collision_terminations() -> None:
     runner, ep = _random_episodes(copies=20, seed=1)
-    batch = ep.batch
+    batch = ep.transitions
     assert batch.crashed.any()
     fns = runner.goal_functions()
+    obs_space, _ = runner.spaces()
     replay = PopulationReplay(
         1,
         50_000,
-        runner.d,
-        runner.g,
+        obs_space["observation"].shape[0],
+        obs_space["desired_goal"].shape[0],
         runner.actions.num_params,
         HERConfig("future", 4),
         fns.compute_reward,
         fns.compute_terminated,
     )
-    replay.store(batch, member_rngs([0], 102))
+    replay.store(batch, seeding.numpy_rngs([0], seeding.REPLAY))
     n = int(replay.sizes[0])
     crashed = replay.crashed[0, :n]
     relabelled = replay.relabelled[0, :n]
@@ -88,10 +97,9 @@ def test_shared_her_pdqn_learns_above_random_on_a_tiny_budget() -> None:
     torch.set_num_threads(1)
     loop = LoopConfig(episodes=40, eval_every=40, eval_goals=20, env_options={"n_agents": 2})
     seeds = [0, 1]
-    learned = train_multi_agent(
-        REGISTRY["pdqn"], OffPolicyConfig(her=HERConfig("future", 4)), seeds, loop
-    )
-    floor = train_multi_agent(REGISTRY["random"], RandomConfig(), seeds, loop)
+    her_pdqn = OffPolicyConfig(her=HERConfig("future", 4))
+    learned = train(ENV, REGISTRY["pdqn"], her_pdqn, seeds, loop)
+    floor = train(ENV, REGISTRY["random"], RandomConfig(), seeds, loop)
 
     def final(result) -> float:
         ev = result.evaluation

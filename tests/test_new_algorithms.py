@@ -10,9 +10,9 @@ import torch
 from algorithms import REGISTRY
 from algorithms.base import GoalFunctions, OffPolicyConfig
 from algorithms.dqn_discrete import DQNDiscrete, DQNDiscreteConfig
+from algorithms.her import HERConfig
 from algorithms.mpdqn import MPDQN
 from algorithms.paddpg import PADDPG
-from algorithms.replay import HERConfig
 from benchmark.loop import LoopConfig, train
 from envs.uav_nav import UAVNavEnv
 
@@ -124,14 +124,14 @@ def test_mpdqn_pass_j_sees_only_action_j() -> None:
     goal = torch.rand(2, 5, agent.inputs.goal_dim, generator=gen)
     x = torch.rand(2, 5, 2, generator=gen) * 2 - 1
     with torch.no_grad():
-        q = agent.multi_pass_q(agent.critic, obs, goal, x)
+        q = agent.q_values(agent.critic, obs, goal, x)
         mask = torch.as_tensor(agent.actions.action_mask(), dtype=torch.float32)
         for j in range(2):
             ref = agent.critic(obs, goal, x * mask[j])[..., j]
             torch.testing.assert_close(q[..., j], ref)
         x2 = x.clone()
         x2[..., 1] = -x2[..., 1]  # change action 1's parameter only
-        q2 = agent.multi_pass_q(agent.critic, obs, goal, x2)
+        q2 = agent.q_values(agent.critic, obs, goal, x2)
     torch.testing.assert_close(q2[..., 0], q[..., 0])
     assert not torch.allclose(q2[..., 1], q[..., 1])
 

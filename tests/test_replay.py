@@ -20,13 +20,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from algorithms.replay import (
-    STRATEGIES,
-    EpisodeBatch,
-    HERConfig,
-    PopulationReplay,
-    TransitionBatch,
-)
+from algorithms.her import STRATEGIES, HERConfig
+from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
 from envs.uav_nav import UAVNavEnv
 
 SPACING = 25.0  # > 2 * (goal radius 10 + jitter): distinct states never reach each other
@@ -561,9 +556,9 @@ def test_constructor_errors() -> None:
         PopulationReplay(1, 10, 4, -1, 2, HERConfig(), cr, ct)
     with pytest.raises(ValueError, match="compute_reward must be"):
         PopulationReplay(1, 10, 4, 2, 2, HERConfig(), None, ct)
-    with pytest.raises(ValueError, match="choose one of"):
-        PopulationReplay(1, 10, 4, 2, 2, "best:4", cr, ct)
-    PopulationReplay(1, 10, 4, 2, 2, "none")  # no HER: no env methods needed
+    with pytest.raises(TypeError, match=r"must be an algorithms\.her\.HERConfig"):
+        PopulationReplay(1, 10, 4, 2, 2, "future:4", cr, ct)  # parsed once, by the caller
+    PopulationReplay(1, 10, 4, 2, 2, HERConfig("none"))  # no HER: no env methods needed
 
 
 def _bad(eps: EpisodeBatch, name: str) -> list[tuple[EpisodeBatch, str]]:

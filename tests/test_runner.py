@@ -18,7 +18,7 @@ import pytest
 
 from benchmark import experiments
 from benchmark.__main__ import main
-from benchmark.experiments import ExperimentError
+from benchmark.config import ConfigError
 from benchmark.jobs import load_policy
 from benchmark.store import ResultsStore
 
@@ -153,7 +153,7 @@ def test_malformed_experiment_is_refused_and_nothing_is_written(
 ) -> None:
     text, needle = MALFORMED[case]
     path = _write(tmp_path / "bad.toml", text)
-    with pytest.raises(ExperimentError) as info:
+    with pytest.raises(ConfigError) as info:
         experiments.load(str(path))
     assert str(path) in str(info.value) and needle in str(info.value), str(info.value)
     results = tmp_path / "results"
@@ -319,7 +319,8 @@ def test_ray_executor_on_a_local_instance(tmp_path: Path) -> None:
 
 # ---------------------------------------------------------------------------- policies
 def test_saved_policy_reloads_and_evaluates_as_recorded(tmp_path: Path) -> None:
-    from benchmark.evaluate import EVAL_SEED, Evaluator
+    from algorithms.seeding import EVAL_SEED
+    from benchmark.evaluate import Evaluator
 
     exp_path = _write(tmp_path / "pol.toml", TWO_JOBS.format(episodes=5, updates=3))
     results = tmp_path / "results"
@@ -333,8 +334,8 @@ def test_saved_policy_reloads_and_evaluates_as_recorded(tmp_path: Path) -> None:
     result = evaluator(agent)
     evaluator.close()
     recorded = pd.read_csv(folder / "eval.csv").iloc[-1]
-    assert np.isclose(result.mean_return[0], recorded["mean_return"])
-    assert np.isclose(result.success_rate[0], recorded["success_rate"])
+    assert np.isclose(result["return"][0], recorded["mean_return"])
+    assert np.isclose(result["success"][0], recorded["success_rate"])
 
 
 def test_identical_jobs_in_one_run_train_once(tmp_path: Path) -> None:

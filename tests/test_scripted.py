@@ -1,7 +1,7 @@
 """The scripted controller is the reference ceiling, the random policy the floor.
 
 The rates asserted here are the ones stated in docs/envs.md (measured there on 1000 goals with
-``python -m envs.scripted``); the variants are checked on fewer goals to keep the suite fast.
+``python -m benchmark references``); the variants are checked on fewer goals to keep the suite fast.
 """
 
 from __future__ import annotations
@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 import envs
+from benchmark.references import first_episodes
 from envs.dynamics import TURN
-from envs.scripted import ScriptedController, first_episodes
+from envs.scripted import ScriptedController
 
 # Stated minimum success of the scripted controller per env, and goals checked in the test.
 SCRIPTED_MIN_SUCCESS = {

@@ -11,10 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from paper_figures.__main__ import main
-from paper_figures.load import ResultsError, load_results
-from paper_figures.synthetic import (
+from synthetic_store import (
     make_multi_trajectory,
     make_trajectory,
     multi_agent_store,
@@ -22,15 +19,12 @@ from paper_figures.synthetic import (
     write_job,
     write_trajectory,
 )
-from paper_figures.tables import (
-    NOT_REPRODUCED,
-    REPRODUCED,
-    claims,
-    one_turn_then_straight,
-    turn_phases,
-    turning,
-    write_tables,
-)
+
+from paper_figures.__main__ import main
+from paper_figures.claims import NOT_REPRODUCED, REPRODUCED, claims, one_turn_then_straight
+from paper_figures.geometry import turn_phases, turning
+from paper_figures.load import ResultsError, load_results
+from paper_figures.tables import write_tables
 
 ENV = "PAMDP/UAVNav-v0"
 SEEDS = (0, 1, 2)

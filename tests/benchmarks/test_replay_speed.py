@@ -26,9 +26,10 @@ import pytest
 import torch
 
 import algorithms
-from algorithms.base import OffPolicyConfig, member_rngs
-from algorithms.off_policy import REPLAY_STREAM
-from algorithms.replay import EpisodeBatch, HERConfig, PopulationReplay, TransitionBatch
+from algorithms import seeding
+from algorithms.base import OffPolicyConfig
+from algorithms.her import HERConfig
+from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
 from benchmark.loop import LoopConfig, Trainer
 
 ENV_ID = "PAMDP/UAVNav-v0"
@@ -51,16 +52,17 @@ class Pool:
             list(range(MAX_SEEDS)),
             LoopConfig(episodes=1, updates_per_episode=0, eval_goals=1),
         )
-        assert trainer.horizon == HORIZON
+        assert trainer.envs.horizon == HORIZON
         self.compute_reward = trainer.agent.replay.compute_reward
         self.compute_terminated = trainer.agent.replay.compute_terminated
-        self.obs_dim, self.goal_dim = trainer.d, trainer.g
-        self.param_dim = trainer.actions.num_params
+        replay = trainer.agent.replay
+        self.obs_dim, self.goal_dim = replay.obs_dim, replay.goal_dim
+        self.param_dim = replay.param_dim
         # Episode n of member s depends on (seed s, n) alone (member independence), so member
         # 0 of these batches is exactly what a population of 1 would have played.
         self.batches: list[EpisodeBatch] = []
         for episode in range(4 * POOL_EPISODES):
-            batch, _ = trainer.collect(episode)
+            batch = trainer.collect(episode).transitions
             if (batch.length == HORIZON).all():
                 self.batches.append(batch)
             if len(self.batches) == POOL_EPISODES:
@@ -88,7 +90,7 @@ class Pool:
             self.compute_reward,
             self.compute_terminated,
         )
-        rngs = member_rngs(range(seeds), REPLAY_STREAM)
+        rngs = seeding.numpy_rngs(range(seeds), seeding.REPLAY)
         count = -(-CAPACITY // (HORIZON * (1 + m)))
         pool = self.episodes(seeds)
         chosen = [pool[i % len(pool)] for i in range(count)]

@@ -15,7 +15,7 @@ import torch
 
 import algorithms
 from algorithms.base import OffPolicyConfig
-from algorithms.replay import HERConfig
+from algorithms.her import HERConfig
 from benchmark.loop import LoopConfig, Trainer
 
 WARMUP_EPISODES = 2

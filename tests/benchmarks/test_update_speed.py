@@ -23,8 +23,8 @@ import pytest
 import torch
 
 import algorithms
+from algorithms.her import HERConfig
 from algorithms.off_policy import OffPolicyAgent
-from algorithms.replay import HERConfig
 from benchmark.loop import LoopConfig, Trainer
 
 ENV_ID = "PAMDP/UAVNav-v0"
@@ -69,7 +69,7 @@ def test_update_step(benchmark: Any, algo: str, seeds: int) -> None:
     before = [p.detach().clone() for p in agent.critic.parameters()]
 
     def step() -> dict[str, torch.Tensor]:
-        return agent.train_step(agent._sample())
+        return agent.train_step(agent.sample())
 
     benchmark.extra_info.update(seeds=seeds, algo=algo)
     metrics = benchmark.pedantic(step, rounds=15, iterations=1, warmup_rounds=2)

@@ -56,7 +56,7 @@ def training_outputs(root: Path) -> dict[str, bytes]:
 
 
 def rollout_outputs(root: Path) -> dict[str, bytes]:
-    from benchmark import rollouts
+    from benchmark import references, rollouts
 
     out: dict[str, bytes] = {}
     cases = {
@@ -71,7 +71,7 @@ def rollout_outputs(root: Path) -> dict[str, bytes]:
     for name, key in (("multi2", "HER-PDQN_n=2"), ("multi3", "HER-MP-DQN_n=3")):
         doc = rollouts.joint_trajectory(root / "runs" / "multi_uav_nav_v0" / key / "policy.pt")
         out[f"trajectories/{name}.json"] = (json.dumps(doc, indent=1) + "\n").encode()
-    path = rollouts.write_references(root / "store", 8)
+    path = references.write_references(root / "store", 8)
     out["reference/references.csv"] = path.read_bytes()
     return out
 
@@ -79,13 +79,22 @@ def rollout_outputs(root: Path) -> dict[str, bytes]:
 def figure_outputs(root: Path) -> dict[str, bytes]:
     """``paper_figures all`` on the synthetic single- and multi-UAV stores."""
     sys.path.insert(0, str(HERE.parent))
-    from paper_figures.synthetic import multi_agent_store, paper_like_store
+    from synthetic_store import multi_agent_store, paper_like_store
 
     store, figures = root / "synthetic", root / "figures"
     paper_like_store(store)
     multi_agent_store(store)
     proc = subprocess.run(
-        [sys.executable, "-m", "paper_figures", "all", "--results", str(store), "--out", str(figures)],
+        [
+            sys.executable,
+            "-m",
+            "paper_figures",
+            "all",
+            "--results",
+            str(store),
+            "--out",
+            str(figures),
+        ],
         capture_output=True,
         text=True,
     )
@@ -97,7 +106,9 @@ def figure_outputs(root: Path) -> dict[str, bytes]:
     report = (store / "report.md").read_text().replace(str(root), "<root>")
     out["figures/report.md"] = report.encode()
     out["figures/figures.json"] = (figures / "figures.json").read_bytes()
-    pngs = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(figures.glob("*.png"))}
+    pngs = {
+        p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(figures.glob("*.png"))
+    }
     out["figures/png.sha256.json"] = (json.dumps(pngs, indent=1) + "\n").encode()
     return out
 

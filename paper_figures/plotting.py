@@ -1,0 +1,153 @@
+"""What every figure module shares: the :class:`Skip` of a figure its data does not allow,
+the :func:`styled` drawing context, mean +- std bands, legend texts with the excluded
+diverged seeds, and the success / return panels of the learning-curve figures.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any
+
+import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.ticker import MaxNLocator
+
+from paper_figures import metrics, style
+from paper_figures.formatting import env_name
+from paper_figures.load import Results
+from paper_figures.views import View, select, trajectory_run_missing
+
+
+class Skip(Exception):
+    """A figure cannot be drawn from the results (the message says why)."""
+
+
+class Unbacked(Skip):
+    """A trajectory figure whose run is not in the results store (e.g. a trajectory file
+    left over from other results): skipped, and warned about."""
+
+
+def require_run(results: Results, doc: dict[str, Any], stem: str) -> None:
+    """Raise :class:`Unbacked` if the run that flew ``trajectories/<stem>.json`` is not in
+    ``results`` (see :func:`paper_figures.views.trajectory_run_missing`)."""
+    why = trajectory_run_missing(results, doc)
+    if why is not None:
+        raise Unbacked(f"trajectories/{stem}.json not drawn: {why}")
+
+
+def styled(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Run a figure function inside ``matplotlib.rc_context(style.RC)`` (drawing and saving)."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with matplotlib.rc_context(style.RC):
+            return func(*args, **kwargs)
+
+    return wrapper
+
+
+def band(ax: Axes, x, mean, std, colour: str, ls: str, label: str, clip=None) -> None:
+    x = np.asarray(x, dtype=float)
+    mean = np.asarray(mean, dtype=float)
+    std = np.asarray(std, dtype=float)
+    lo, hi = mean - std, mean + std
+    if clip is not None:
+        lo, hi = np.clip(lo, *clip), np.clip(hi, *clip)
+    ax.fill_between(x, lo, hi, color=colour, alpha=0.2, linewidth=0)
+    ax.plot(x, mean, color=colour, linestyle=ls, label=label)
+
+
+def display_name(view: View, label: str) -> str:
+    return str(view.runs.loc[view.runs["label"] == label, "display"].iloc[0])
+
+
+def legend_label(view: View, env: str, label: str) -> str:
+    """Legend text: the display name, plus the excluded diverged seeds if any."""
+    seeds = metrics.run_rows(view.seeds, env, label)
+    display = str(seeds["display"].iloc[0])
+    dropped = int(seeds["diverged"].astype(bool).sum())
+    return f"{display} ({dropped} diverged excl.)" if dropped else display
+
+
+def seed_note(view: View, env: str, labels: list[str]) -> str:
+    parts = []
+    for label in labels:
+        seeds = metrics.run_rows(view.seeds, env, label)
+        ok = int((~seeds["diverged"].astype(bool)).sum())
+        parts.append(f"{seeds['display'].iloc[0]}: {ok}")
+    return "seeds per run: " + ", ".join(parts)
+
+
+def episode_axis(ax: Axes) -> None:
+    ax.set_xlabel(style.TRAIN_EPISODE)
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=5, integer=True))
+
+
+def success_axes(ax: Axes) -> None:
+    episode_axis(ax)
+    ax.set_ylabel(style.EVAL_SUCCESS)
+    ax.set_ylim(-0.02, 1.02)
+
+
+def diverged_note(view: View) -> str:
+    """ " Diverged seeds (excluded): <run> on <env>: n; ..." or "" if none diverged."""
+    parts = []
+    for env in view.envs():
+        for label in view.labels(env):
+            seeds = metrics.run_rows(view.seeds, env, label)
+            n = int(seeds["diverged"].astype(bool).sum())
+            if n:
+                parts.append(f"{seeds['display'].iloc[0]} on {env_name(env)}: {n}")
+    return f" Diverged seeds (excluded): {'; '.join(parts)}." if parts else ""
+
+
+def plot_success(
+    ax: Axes, view: View, env: str, labels: list[str], diverged_in_legend: bool = True
+) -> None:
+    for label in labels:
+        curve = metrics.eval_curve(view, env, label)
+        if curve.empty:
+            continue
+        band(
+            ax,
+            curve["episode"],
+            curve["mean"],
+            curve["std"],
+            style.colour(label),
+            style.linestyle(label),
+            legend_label(view, env, label) if diverged_in_legend else display_name(view, label),
+            clip=(0.0, 1.0),
+        )
+    success_axes(ax)
+
+
+def plot_return(ax: Axes, view: View, env: str, labels: list[str], max_episode: int) -> None:
+    for label in labels:
+        curve = metrics.train_curve(view, env, label)
+        curve = curve[curve["episode"] < max_episode]
+        if curve.empty:
+            continue
+        band(
+            ax,
+            curve["episode"],
+            curve["mean"],
+            curve["std"],
+            style.colour(label),
+            style.linestyle(label),
+            legend_label(view, env, label),
+        )
+    episode_axis(ax)
+    ax.set_ylabel(style.RETURN)
+
+
+def experiment_view(results: Results, experiment: str) -> View:
+    view = select(results, experiment)
+    if view is None:
+        raise Skip(f"experiment '{experiment}' has no finished jobs")
+    return view
+
+
+def source_note(view: View) -> str:
+    return f" Data: {view.note}." if view.note else ""

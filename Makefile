@@ -32,10 +32,13 @@ $(STAMP): requirements.lock pyproject.toml $(wildcard */__init__.py)
 test: $(STAMP)
 	$(PY) -m pytest -n 2 --benchmark-disable -q
 
-## lint: ruff lint and format check
+## lint: ruff lint and format check, and the dead-code check (vulture; vulture_whitelist.py
+## lists what it cannot see being used)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/vulture algorithms benchmark envs paper_figures tests vulture_whitelist.py \
+		--min-confidence 60
 
 format: $(STAMP)
 	$(VENV)/bin/ruff check --fix .

@@ -1,4 +1,4 @@
-"""Hybrid-action agents, population-batched (DESIGN section 3).
+"""Hybrid-action agents, population-batched (docs/architecture.md section 3).
 
 ``REGISTRY`` maps a name to an algorithm class; :func:`resolve` also accepts
 ``"package.module:Class"``, so an algorithm outside this repository runs through the same

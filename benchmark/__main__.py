@@ -105,6 +105,15 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _results_root(text: str) -> str:
+    """A ``--results`` folder: it may be missing (it is created) but must not be a file."""
+    if Path(text).exists() and not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is a file, not a folder; give a results folder (created if missing)"
+        )
+    return text
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from benchmark import experiments
     from benchmark.executors import make_executor
@@ -260,19 +269,21 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--executor", default="local", choices=["local", "ray"])
     r.add_argument("--workers", type=_positive_int, help="parallel jobs (default: cores)")
     r.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")
-    r.add_argument("--results", default="results", help="results root (default results/)")
+    r.add_argument(
+        "--results", default="results", type=_results_root, help="results root (default results/)"
+    )
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     sub.add_parser("list", help="list experiments, envs and algorithms")
     st = sub.add_parser("status", help="done / running / missing jobs per experiment")
     st.add_argument("experiment", nargs="*")
     st.add_argument("--seeds", type=_positive_int)
     st.add_argument("--episodes", type=_positive_int)
-    st.add_argument("--results", default="results")
+    st.add_argument("--results", default="results", type=_results_root)
     st.add_argument("-v", "--verbose", action="store_true", help="one line per job")
     ro = sub.add_parser(
         "rollouts", help="reference scores and greedy trajectories the figures need"
     )
-    ro.add_argument("--results", default="results")
+    ro.add_argument("--results", default="results", type=_results_root)
     ro.add_argument("--eval-goals", type=_positive_int, default=100)
     rf = sub.add_parser(
         "references", help="scripted controller and random policy on every env (docs/envs.md)"
@@ -284,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     rg.add_argument("--experiment", default="ci")
     rg.add_argument("--thresholds", default=str(Path(__file__).parent / "thresholds.toml"))
-    rg.add_argument("--results", default="results/regression")
+    rg.add_argument("--results", default="results/regression", type=_results_root)
     rg.add_argument("--json", default=None, help="where to write the table as JSON")
     rg.add_argument("--workers", type=_positive_int)
     rg.add_argument("--seeds", type=_positive_int)
@@ -293,10 +304,10 @@ def main(argv: list[str] | None = None) -> int:
     cb = sub.add_parser(
         "calibrate", help="threshold suggestions from the ci_calibration experiment"
     )
-    cb.add_argument("--results", default="results/calibration")
+    cb.add_argument("--results", default="results/calibration", type=_results_root)
     cb.add_argument("--experiment", default="ci_calibration")
     rp = sub.add_parser("report", help="final evaluation success of every finished run")
-    rp.add_argument("--results", default="results")
+    rp.add_argument("--results", default="results", type=_results_root)
     t = sub.add_parser("train", help="train one configuration and print its result")
     t.add_argument("--env", default="PAMDP/UAVNav-v0", help=f"one of {sorted(envs.ENV_IDS)}")
     t.add_argument(

@@ -1,5 +1,6 @@
-"""Where jobs run (DESIGN section 5). Every executor runs :func:`benchmark.jobs.run_job` on a
-job's config and hands the :class:`~benchmark.jobs.JobOutput` back to the driver, which
+"""Where jobs run (docs/architecture.md section 5). Every executor runs
+:func:`benchmark.jobs.run_job` on a job's config and hands the
+:class:`~benchmark.jobs.JobOutput` back to the driver, which
 writes it; so Ray needs no shared filesystem.
 
 - ``serial``: in the driver's process (``--workers 1``); simplest to debug.

@@ -194,7 +194,7 @@ def train(
                 "collision_rate": m["collision_rate"],
                 "mean_return": m["return"],
                 "mean_steps": m["mean_steps"],
-                "diverged": diverged(),
+                "diverged": diverged().copy(),  # this point's state, not a live view
             }
         )
 

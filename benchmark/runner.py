@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from benchmark.executors import Executor
-from benchmark.experiments import Experiment
 from benchmark.jobs import Job
 from benchmark.store import ResultsStore
 
@@ -41,15 +40,6 @@ class RunReport:
             f"failed {len(self.failed)}",
         ]
         return ", ".join(parts) + f"; {self.wall_s:.1f} s"
-
-
-def run_experiment(
-    experiment: Experiment,
-    store: ResultsStore,
-    executor: Executor,
-    show_progress: bool = True,
-) -> RunReport:
-    return run_jobs(experiment.jobs(), experiment.name, store, executor, show_progress)
 
 
 def run_jobs(
@@ -163,7 +153,3 @@ def run_jobs(
         job_bar.close()
     report.wall_s = time.perf_counter() - start
     return report
-
-
-def job_states(experiment: Experiment, store: ResultsStore) -> list[tuple[Job, str]]:
-    return [(job, store.status(job)) for job in experiment.jobs()]

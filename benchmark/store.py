@@ -1,4 +1,4 @@
-"""The results store (DESIGN section 6): one folder per job under ``<root>/runs/``.
+"""The results store (docs/architecture.md section 6): one folder per job under ``<root>/runs/``.
 
 ::
 
@@ -92,6 +92,11 @@ class ResultsStore:
 
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
+        if self.root.exists() and not self.root.is_dir():
+            raise StoreError(
+                f"results root {str(root)!r} is a file, not a folder; give --results a folder "
+                "(it is created if missing)"
+            )
 
     def job_dir(self, job: Job) -> Path:
         return self.root / job.relpath()

@@ -8,9 +8,6 @@
 from __future__ import annotations
 
 import copy
-import itertools
-import math
-from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -21,117 +18,11 @@ from pettingzoo.utils import parallel_to_aec
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
 from envs import geometry
-from envs.dynamics import UAVDynamics, step_uav
-from envs.rendering import BACKGROUND, OUTSIDE, Canvas, HumanWindow
-from envs.task import START_HEADING, GoalEnvMethods, NavTask, UAVNavConfig, make_config
-
-MAX_AGENTS = 8
-AGENT_FEATURES = 5  # per other agent: dx, dy, dvx, dvy, active
-MAX_GOAL_DRAWS = 10_000
-"""Rejection-sampling budget per goal; a config that exhausts it cannot place its goals."""
-
-# One colour per agent (UAV and goal); target areas are a light tint of it.
-PALETTE = (
-    (220, 40, 40),
-    (40, 90, 220),
-    (0, 150, 0),
-    (230, 140, 0),
-    (150, 60, 160),
-    (0, 160, 170),
-    (200, 60, 130),
-    (120, 100, 40),
-)
-LANDED = (160, 160, 160)
-CRASHED = (40, 40, 40)
-
-
-@dataclass(frozen=True)
-class MultiUAVNavConfig:
-    """Options of ``multi_uav_nav_v0`` (constructor keyword arguments)."""
-
-    n_agents: int = 3
-    """Number of UAVs, 1 to 8; they are named ``uav_0`` ... ``uav_{n-1}``."""
-    collision_distance: float = 5.0
-    """Two flying UAVs that come this close during a step both crash (m)."""
-    start_radius: float = 25.0
-    """UAV ``i`` starts at angle ``2 pi i / n_agents`` on a circle of this radius around the
-    centre (m), facing up (+y), at rest."""
-    observation_mode: str = "full"
-    """Only ``"full"``: own scaled state plus relative states of the others (Markov)."""
-    crash_reward: float = -100.0
-    """Reward of the step in which a UAV leaves the field or collides; it is then out.
-    The default equals minus ``max_cycles``, so a crash never returns more than a timeout;
-    keep ``crash_reward <= -max_cycles`` when changing ``max_cycles``."""
-    field_half_size: float = 100.0
-    """The field is the square [-h, h]^2 (m)."""
-    goal_radius: float = 10.0
-    """Radius of each target area (m)."""
-    dynamics: UAVDynamics = field(default_factory=UAVDynamics)
-    """UAV constants (:class:`envs.dynamics.UAVDynamics`)."""
-    max_cycles: int = 100
-    """Time limit (steps): every agent still flying is truncated at this step."""
-
-    def __post_init__(self) -> None:
-        if (
-            not isinstance(self.n_agents, int | np.integer)
-            or isinstance(self.n_agents, bool)
-            or not 1 <= self.n_agents <= MAX_AGENTS
-        ):
-            raise ValueError(
-                f"n_agents must be an integer in [1, {MAX_AGENTS}], got {self.n_agents!r}"
-            )
-        if self.observation_mode != "full":
-            raise ValueError(
-                f"observation_mode={self.observation_mode!r} is not allowed; choose one of "
-                "('full',)"
-            )
-        if (
-            not isinstance(self.max_cycles, int | np.integer)
-            or isinstance(self.max_cycles, bool)
-            or self.max_cycles < 1
-        ):
-            raise ValueError(f"max_cycles must be an integer >= 1, got {self.max_cycles!r}")
-        _check_finite("collision_distance", self.collision_distance, low=0.0, strict=True)
-        _check_finite("start_radius", self.start_radius, low=0.0, strict=False)
-        # crash_reward, field_half_size, goal_radius and dynamics: the single env's rules.
-        nav = self.nav_config()
-        if self.start_radius >= nav.field_half_size:
-            raise ValueError(
-                f"start_radius={self.start_radius} must be smaller than "
-                f"field_half_size={self.field_half_size} (the UAVs start inside the field)"
-            )
-        if self.n_agents > 1:
-            gap = 2.0 * self.start_radius * math.sin(math.pi / self.n_agents)
-            if gap <= self.collision_distance:
-                raise ValueError(
-                    f"start_radius={self.start_radius} puts neighbouring UAVs {gap:.3g} m apart, "
-                    f"not more than collision_distance={self.collision_distance}: they would "
-                    f"collide at the start; use start_radius > "
-                    f"{self.collision_distance / (2.0 * math.sin(math.pi / self.n_agents)):.3g}"
-                )
-
-    def nav_config(self) -> UAVNavConfig:
-        """The single-agent config with the shared options (reward rules, field, dynamics)."""
-        return UAVNavConfig(
-            observation_mode="full",
-            crash_reward=self.crash_reward,
-            field_half_size=self.field_half_size,
-            goal_radius=self.goal_radius,
-            dynamics=self.dynamics,
-        )
-
-
-def _check_finite(name: str, value: Any, *, low: float, strict: bool) -> None:
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or value < low or (strict and value == low):
-        need = f"a finite number {'>' if strict else '>='} {low:g}"
-        raise ValueError(f"{name} must be {need}, got {value!r}")
-
-
-def start_positions(cfg: MultiUAVNavConfig) -> np.ndarray:
-    """float64 [N, 2]: the UAVs' start points, equally spaced on the start circle."""
-    angle = 2.0 * np.pi * np.arange(cfg.n_agents) / cfg.n_agents
-    return cfg.start_radius * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+from envs.config import make_config
+from envs.dynamics import step_uav
+from envs.multi_uav import MultiUAVNavConfig, collisions, sample_goals, start_positions
+from envs.rendering import HumanWindow, draw_multi_frame
+from envs.task import START_HEADING, GoalEnvMethods, NavTask
 
 
 class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
@@ -216,7 +107,7 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
     more than flying until the time limit (-100).
     ``compute_reward(achieved_goal, desired_goal, info)`` returns the same, vectorised over
     leading dimensions; ``info`` carries the goal-independent ``crashed`` flags
-    (``envs.task.crashed_from_info``).
+    (``envs.config.crashed_from_info``).
 
     ## Starting State
 
@@ -349,31 +240,6 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
             self._np_random, self._np_random_seed = seeding.np_random()
         return self._np_random_seed
 
-    def _sample_goals(self, rng: np.random.Generator) -> np.ndarray:
-        """float64 [N, 2]: goals uniform in the field, drawn agent after agent (see class
-        docstring, Starting State)."""
-        cfg = self.config
-        h, r = cfg.field_half_size, cfg.goal_radius
-        min_sep = 2.0 * r + cfg.collision_distance
-        goals = np.zeros((self.n, 2))
-        for i in range(self.n):
-            for _ in range(MAX_GOAL_DRAWS):
-                goal = rng.uniform(-h, h, size=2)
-                if np.hypot(*(goal - self._starts[i])) <= r:
-                    continue
-                if i and np.any(np.hypot(*(goals[:i] - goal).T) <= min_sep):
-                    continue
-                goals[i] = goal
-                break
-            else:
-                raise RuntimeError(
-                    f"could not place the goal of {self.possible_agents[i]} in "
-                    f"{MAX_GOAL_DRAWS} draws: {self.n} target areas of radius {r} m, "
-                    f"{min_sep} m apart, do not fit in the field of half size {h} m; use "
-                    "fewer agents, a smaller goal_radius or collision_distance"
-                )
-        return goals
-
     # ------------------------------------------------------------------ episode
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
@@ -383,7 +249,7 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
         t = self._task
-        t.goal[:] = self._sample_goals(self.np_random)
+        t.goal[:] = sample_goals(self.config, self._starts, self.np_random)
         t.pos[:] = self._starts
         t.heading[:] = START_HEADING
         t.speed[:] = 0.0
@@ -423,7 +289,7 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
         t.heading[live] = heading
         t.speed[live] = speed
         t.turn_rate[live] = turn_rate
-        collided = _collisions(old, pos, cfg.collision_distance)
+        collided = collisions(old, pos, cfg.collision_distance)
         crashed = geometry.outside_field(pos, cfg.field_half_size) | collided
         info = {"crashed": crashed}
         achieved, desired = t.achieved_goal()[live], t.desired_goal()[live]
@@ -563,52 +429,23 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
         self._window.show(frame)
         return None
 
-    def _frame(self, size: int = 400) -> np.ndarray:
-        """uint8 [size, size, 3]: field, target areas, trails, UAVs (colour per agent)."""
-        t, half = self._task, self.config.field_half_size
-        extent = half * 1.05
-        px = 2.0 * extent / size
-        c = Canvas(size, extent)
-        c.fill(OUTSIDE)
-        c.rect(-half, -half, half, half, BACKGROUND)
-        colours = [PALETTE[i % len(PALETTE)] for i in range(self.n)]
-        for i, colour in enumerate(colours):
-            tint = tuple(int(255 - 0.3 * (255 - v)) for v in colour)
-            c.disk(t.goal[i, 0], t.goal[i, 1], self.config.goal_radius, tint)
-        for i, colour in enumerate(colours):
-            c.disk(t.goal[i, 0], t.goal[i, 1], extent * 0.012, colour)
-            for a, b in itertools.pairwise(self._trails[i]):
-                c.line(a, b, 0.8 * px, colour)
-        for i, colour in enumerate(colours):
-            body = colour if self._alive[i] else LANDED if self._success[i] else CRASHED
-            pos = t.pos[i]
-            tip = pos + extent * 0.06 * np.array([np.cos(t.heading[i]), np.sin(t.heading[i])])
-            c.line(pos, tip, 1.2 * px, body)
-            c.disk(pos[0], pos[1], extent * 0.02, body)
-        return c.frame
+    def _frame(self) -> np.ndarray:
+        t = self._task
+        return draw_multi_frame(
+            self.config.field_half_size,
+            self.config.goal_radius,
+            t.goal,
+            t.pos,
+            t.heading,
+            self._trails,
+            self._alive,
+            self._success,
+        )
 
     def close(self) -> None:
         if self._window is not None:
             self._window.close()
             self._window = None
-
-
-def _collisions(old: np.ndarray, new: np.ndarray, distance: float) -> np.ndarray:
-    """bool [L]: during the step from ``old`` to ``new`` (float64 [L, 2]) the UAV came within
-    ``distance`` of another one. Both move linearly within a step, so the closest approach is
-    that of their relative position along one segment: two fast UAVs cannot pass through
-    each other between two positions."""
-    r0x = old[None, :, 0] - old[:, None, 0]
-    r0y = old[None, :, 1] - old[:, None, 1]
-    dx = new[None, :, 0] - new[:, None, 0] - r0x
-    dy = new[None, :, 1] - new[:, None, 1] - r0y
-    dd = dx * dx + dy * dy
-    s = np.clip(-(r0x * dx + r0y * dy) / np.where(dd > 0.0, dd, 1.0), 0.0, 1.0)
-    cx = r0x + s * dx
-    cy = r0y + s * dy
-    close = cx * cx + cy * cy <= distance * distance
-    np.fill_diagonal(close, False)
-    return np.any(close, axis=1)
 
 
 def parallel_env(**kwargs: Any) -> MultiUAVNavEnv:

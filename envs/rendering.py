@@ -115,3 +115,53 @@ class HumanWindow:
 
             plt.close(self._fig)
             self._fig = None
+
+
+# One colour per agent (UAV and goal); target areas are a light tint of it.
+PALETTE = (
+    (220, 40, 40),
+    (40, 90, 220),
+    (0, 150, 0),
+    (230, 140, 0),
+    (150, 60, 160),
+    (0, 160, 170),
+    (200, 60, 130),
+    (120, 100, 40),
+)
+LANDED = (160, 160, 160)
+CRASHED = (40, 40, 40)
+
+
+def draw_multi_frame(
+    half: float,
+    goal_radius: float,
+    goals: np.ndarray,
+    pos: np.ndarray,
+    heading: np.ndarray,
+    trails: list[list[np.ndarray]],
+    alive: np.ndarray,
+    success: np.ndarray,
+    size: int = 400,
+) -> np.ndarray:
+    """uint8 [size, size, 3] of the multi-UAV env: field, target areas, trails, UAVs (one
+    colour per agent; landed UAVs grey, crashed ones black)."""
+    n = len(pos)
+    extent = half * 1.05
+    px = 2.0 * extent / size
+    c = Canvas(size, extent)
+    c.fill(OUTSIDE)
+    c.rect(-half, -half, half, half, BACKGROUND)
+    colours = [PALETTE[i % len(PALETTE)] for i in range(n)]
+    for i, colour in enumerate(colours):
+        tint = tuple(int(255 - 0.3 * (255 - v)) for v in colour)
+        c.disk(goals[i, 0], goals[i, 1], goal_radius, tint)
+    for i, colour in enumerate(colours):
+        c.disk(goals[i, 0], goals[i, 1], extent * 0.012, colour)
+        for a, b in itertools.pairwise(trails[i]):
+            c.line(a, b, 0.8 * px, colour)
+    for i, colour in enumerate(colours):
+        body = colour if alive[i] else LANDED if success[i] else CRASHED
+        tip = pos[i] + extent * 0.06 * np.array([np.cos(heading[i]), np.sin(heading[i])])
+        c.line(pos[i], tip, 1.2 * px, body)
+        c.disk(pos[i][0], pos[i][1], extent * 0.02, body)
+    return c.frame

@@ -31,7 +31,6 @@ class GridPlanner:
 
     def __init__(self, half: float, resolution: float, margin: float, edge_margin: float) -> None:
         self.half = half
-        self.res = resolution
         self.n = math.ceil(2.0 * half / resolution)
         centres = -half + (np.arange(self.n) + 0.5) * (2.0 * half / self.n)
         gx, gy = np.meshgrid(centres, centres, indexing="ij")

@@ -13,130 +13,20 @@ seeded ``s`` is the single env seeded ``s + i``, step for step.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
 
 from envs import geometry
-from envs.dynamics import ACTION_NAMES, UAVDynamics, step_uav
+from envs.config import MAX_DRAWS, UAVNavConfig, crashed_from_info, rejection_sample
+from envs.dynamics import ACTION_NAMES, step_uav
 
 PARAMETER_UNITS = ("angular acceleration, rad/s^2", "acceleration, m/s^2")
-OBSERVATION_MODES = ("full", "position")
 START_POSITION = (0.0, 0.0)
 START_HEADING = math.pi / 2  # facing straight up (+y)
-MAX_DRAWS = 10_000
-"""Rejection-sampling budget per goal or obstacle; options that exhaust it are refused."""
-
-
-@dataclass(frozen=True)
-class UAVNavConfig:
-    """Options of the UAV navigation envs (constructor keyword arguments)."""
-
-    observation_mode: str = "full"
-    """``"full"``: scaled position, heading as cos/sin, speed, turn rate (Markov);
-    ``"position"``: the paper's literal s = (x, y) (not Markov: heading and speed are hidden)."""
-    require_stop: bool = False
-    """If True, success also needs speed <= ``stop_speed`` inside the target area; the goals
-    then carry a third component (achieved: speed; desired: the speed limit)."""
-    crash_reward: float = -100.0
-    """Reward of the step that leaves the field or hits an obstacle; the episode then ends.
-    The default equals minus the 100-step limit, so a crash never returns more than a timeout;
-    ``-1.0`` is the paper-literal behaviour (the episode just ends)."""
-    field_half_size: float = 100.0
-    """The field is the square [-h, h]^2 (m)."""
-    goal_radius: float = 10.0
-    """Radius of the target area around the goal (m)."""
-    stop_speed: float = 0.5
-    """Speed limit for success when ``require_stop`` (m/s)."""
-    dynamics: UAVDynamics = field(default_factory=UAVDynamics)
-    """UAV constants (:class:`envs.dynamics.UAVDynamics`)."""
-
-    def __post_init__(self) -> None:
-        if self.observation_mode not in OBSERVATION_MODES:
-            raise ValueError(
-                f"observation_mode={self.observation_mode!r} is not allowed; "
-                f"choose one of {OBSERVATION_MODES}"
-            )
-        if not isinstance(self.require_stop, bool):
-            raise ValueError(f"require_stop must be a bool, got {self.require_stop!r}")
-        if not isinstance(self.dynamics, UAVDynamics):
-            raise ValueError(
-                f"dynamics must be an envs.dynamics.UAVDynamics, got {self.dynamics!r}"
-            )
-        check_number("crash_reward", self.crash_reward, positive=False)
-        for name in ("field_half_size", "goal_radius", "stop_speed"):
-            check_number(name, getattr(self, name), positive=True)
-        if self.require_stop and self.stop_speed > self.dynamics.max_speed:
-            raise ValueError(
-                f"stop_speed={self.stop_speed} exceeds dynamics.max_speed="
-                f"{self.dynamics.max_speed}: with require_stop every speed would qualify"
-            )
-        if self.goal_radius >= self.field_half_size:
-            raise ValueError(
-                f"goal_radius={self.goal_radius} must be smaller than "
-                f"field_half_size={self.field_half_size}"
-            )
-
-
-def check_number(name: str, value: Any, *, positive: bool) -> None:
-    """Raise ValueError unless ``value`` is a finite real number (and > 0 if ``positive``)."""
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or (positive and value <= 0):
-        need = "a finite number > 0" if positive else "a finite number"
-        raise ValueError(f"{name} must be {need}, got {value!r}")
-
-
-def make_config(config_cls: type[UAVNavConfig], options: Mapping[str, Any]) -> UAVNavConfig:
-    """Build a config from constructor options; unknown names raise a TypeError listing the
-    allowed ones."""
-    allowed = [f.name for f in dataclasses.fields(config_cls)]
-    unknown = sorted(set(options) - set(allowed))
-    if unknown:
-        raise TypeError(
-            f"unknown option(s) {unknown} for {config_cls.__name__}; allowed: {allowed} "
-            "(and render_mode)"
-        )
-    return config_cls(**options)
-
-
-def crashed_from_info(info: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """bool array of ``shape``: the ``crashed`` flags carried by ``info``.
-
-    ``info`` may be None (no crash), a mapping holding a ``"crashed"`` array (vectorised, as the
-    vector env and a replay buffer pass it), or a sequence of per-transition dicts (the style of
-    Stable-Baselines3's HER buffer).
-    """
-    if info is None:
-        return np.zeros(shape, dtype=bool)
-    if isinstance(info, Mapping):
-        if "crashed" not in info:
-            return np.zeros(shape, dtype=bool)
-        return np.broadcast_to(np.asarray(info["crashed"], dtype=bool), shape)
-    flags = np.array([bool(i.get("crashed", False)) for i in np.ravel(info)], dtype=bool)
-    return flags.reshape(shape)
-
-
-def rejection_sample(
-    draw: Callable[[], np.ndarray],
-    valid: Callable[[np.ndarray], bool],
-    what: str,
-    config: Any,
-    max_draws: int = MAX_DRAWS,
-) -> np.ndarray:
-    """The first ``draw()`` that is ``valid``; RuntimeError after ``max_draws`` failures."""
-    for _ in range(max_draws):
-        value = draw()
-        if valid(value):
-            return value
-    raise RuntimeError(
-        f"could not draw {what} in {max_draws} attempts: the options leave (almost) no room "
-        f"for it ({config})"
-    )
 
 
 class NavTask:

@@ -9,7 +9,8 @@ from typing import ClassVar
 import numpy as np
 
 from envs import geometry
-from envs.task import START_POSITION, NavTask, UAVNavConfig, check_number, rejection_sample
+from envs.config import UAVNavConfig, check_number, rejection_sample
+from envs.task import START_POSITION, NavTask
 from envs.uav_nav import UAVNavEnv
 from envs.vector import UAVNavVectorEnv
 
@@ -149,7 +150,7 @@ class UAVNavClutterEnv(UAVNavEnv):
 
     ## Arguments
 
-    The options of :class:`envs.task.UAVNavConfig` and ``n_obstacles``, ``obstacle_radius``,
+    The options of :class:`envs.config.UAVNavConfig` and ``n_obstacles``, ``obstacle_radius``,
     ``n_beams``, ``beam_range``; ``render_mode`` ``"rgb_array"`` or ``"human"``.
 
     ## Version History

@@ -86,7 +86,7 @@ class UAVNavObstaclesEnv(UAVNavEnv):
 
     ## Arguments
 
-    The options of :class:`envs.task.UAVNavConfig`; ``render_mode`` ``"rgb_array"`` or
+    The options of :class:`envs.config.UAVNavConfig`; ``render_mode`` ``"rgb_array"`` or
     ``"human"``.
 
     ## Version History

@@ -8,7 +8,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from envs.task import MAX_DRAWS, NavTask, UAVNavConfig, check_number
+from envs.config import MAX_DRAWS, UAVNavConfig, check_number
+from envs.task import NavTask
 from envs.uav_nav import UAVNavEnv
 from envs.vector import UAVNavVectorEnv
 
@@ -113,7 +114,7 @@ class UAVNavWallEnv(UAVNavEnv):
 
     ## Arguments
 
-    The options of :class:`envs.task.UAVNavConfig` and ``behind_fraction`` (default 0.75);
+    The options of :class:`envs.config.UAVNavConfig` and ``behind_fraction`` (default 0.75);
     ``render_mode`` ``"rgb_array"`` or ``"human"``.
 
     ## Version History

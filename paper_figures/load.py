@@ -238,8 +238,10 @@ def load_results(root: str | Path) -> Results:
     Raises :class:`ResultsError` if ``root`` does not exist or holds no finished job.
     """
     root = Path(root)
-    if not root.is_dir():
+    if not root.exists():
         raise ResultsError(f"results root {root} does not exist")
+    if not root.is_dir():
+        raise ResultsError(f"results root {root} is a file, not a folder")
     folders = finished_jobs(root)
     if not folders:
         raise ResultsError(

@@ -1,4 +1,4 @@
-"""The contract of DESIGN section 3, checked for every registered algorithm.
+"""The contract of docs/architecture.md section 3, checked for every registered algorithm.
 
 A new algorithm is done when it passes these: shapes and dtypes of ``act``, actions inside the
 env's space after rescaling, determinism, member independence (seed i trained inside a

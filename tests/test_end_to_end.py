@@ -1,5 +1,6 @@
-"""A tiny end-to-end reproduce (DESIGN section 8): the paper's experiments shrunk to 2 seeds
-x 3 episodes, then rollouts, figures, tables and the report, all through the commands that
+"""A tiny end-to-end reproduce (docs/architecture.md section 8): the paper's experiments
+shrunk to 2 seeds x 3 episodes, then rollouts, figures, tables and the report, all through
+the commands that
 `make reproduce` runs."""
 
 from __future__ import annotations

@@ -29,7 +29,8 @@ from envs.dynamics import FORWARD, TURN, UAVDynamics, wrap_angle
 from envs.task import START_HEADING, START_POSITION, NavTask
 from envs.vector import UAVNavVectorEnv
 
-# The checker recommends [-1, 1] Boxes; ours are in real units by design (DESIGN.md section 2).
+# The checker recommends [-1, 1] Boxes; ours are in real units by design
+# (docs/architecture.md section 2).
 _UNITS_WARNING = "symmetric and normalized"
 
 
@@ -692,7 +693,7 @@ def test_goal_radius_must_fit_the_field(env_id: str) -> None:
 def _time_limit(seconds: int, what: str) -> Iterator[None]:
     """Fail (instead of hanging the suite) if the block runs longer than ``seconds``."""
 
-    def on_alarm(signum: int, frame: Any) -> None:
+    def on_alarm(_signum: int, _frame: Any) -> None:
         raise TimeoutError(f"{what} did not return within {seconds} s")
 
     previous = signal.signal(signal.SIGALRM, on_alarm)

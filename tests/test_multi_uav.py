@@ -24,7 +24,8 @@ from pettingzoo.test import (
 
 from envs import multi_uav_nav_v0
 from envs.dynamics import UAVDynamics
-from envs.multi_uav_nav_v0 import MultiUAVNavConfig, MultiUAVNavEnv, env, parallel_env, raw_env
+from envs.multi_uav import MultiUAVNavConfig, start_positions
+from envs.multi_uav_nav_v0 import MultiUAVNavEnv, env, parallel_env, raw_env
 
 HALF_PI = np.float32(math.pi / 2)
 WMAX = math.pi / 2
@@ -249,7 +250,7 @@ def test_compute_reward_semantics(ag: np.ndarray, data: st.DataObject) -> None:
 
 def test_goals_respect_the_sampling_rules() -> None:
     e = parallel_env(n_agents=8)
-    starts = multi_uav_nav_v0.start_positions(e.config)
+    starts = start_positions(e.config)
     for seed in range(40):
         obs, _ = e.reset(seed=seed)
         goals = np.stack([obs[a]["desired_goal"] for a in e.possible_agents]).astype(np.float64)
@@ -538,14 +539,14 @@ def test_render() -> None:
 def test_uavs_crossing_within_one_step_collide() -> None:
     """Two UAVs that swap sides within one step pass through each other: a collision, even
     though both end positions are far apart."""
-    from envs.multi_uav_nav_v0 import _collisions
+    from envs.multi_uav import collisions
 
     old = np.array([[0.0, 0.0], [6.0, 0.0]])
     new = np.array([[6.0, 0.0], [0.0, 0.0]])
-    assert _collisions(old, new, 5.0).all()
+    assert collisions(old, new, 5.0).all()
     # Parallel flight 6 m apart never comes within 5 m.
-    assert not _collisions(old, old + np.array([0.0, 3.0]), 5.0).any()
+    assert not collisions(old, old + np.array([0.0, 3.0]), 5.0).any()
     # Closest approach exactly at the end of the step still counts.
-    assert _collisions(
+    assert collisions(
         np.array([[0.0, 0.0], [20.0, 0.0]]), np.array([[0.0, 0.0], [5.0, 0.0]]), 5.0
     ).all()

@@ -345,3 +345,30 @@ def test_identical_jobs_in_one_run_train_once(tmp_path: Path) -> None:
     proc = _cli("run", str(exp_path), "--results", str(tmp_path / "r"), "--workers", "2")
     assert proc.returncode == 0, proc.stderr
     assert "ran 1" in proc.stdout and "copied 1" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "command", [["run", "tiny"], ["status", "tiny"], ["rollouts"], ["regression"], ["report"]]
+)
+def test_results_that_is_a_file_is_a_clear_error(
+    tmp_path: Path, command: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "results.txt"
+    path.write_text("not a folder")
+    with pytest.raises(SystemExit) as info:
+        main([*command, "--results", str(path)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "is a file, not a folder" in err and str(path) in err
+    assert path.read_text() == "not a folder" and sorted(tmp_path.iterdir()) == [path]
+
+
+def test_paper_figures_refuses_a_results_file(tmp_path: Path) -> None:
+    path = tmp_path / "results.txt"
+    path.write_text("x")
+    proc = subprocess.run(
+        [sys.executable, "-m", "paper_figures", "all", "--results", str(path)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2 and "is a file, not a folder" in proc.stderr

@@ -47,7 +47,6 @@ class ToyHybridEnv(gym.Env):
     def __init__(self, action_space: gym.Space = TOY_SPACE) -> None:
         self.action_space = action_space
         self.observation_space = spaces.Box(0.0, 1.0, shape=(1,), dtype=np.float32)
-        self.last_action: Any = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
         super().reset(seed=seed)
@@ -56,7 +55,6 @@ class ToyHybridEnv(gym.Env):
     def step(self, action: Any) -> tuple:
         if not self.action_space.contains(action):
             raise ValueError(f"action {action!r} outside {self.action_space}")
-        self.last_action = action
         return np.zeros(1, dtype=np.float32), 0.0, False, False, {}
 
 

@@ -7,7 +7,7 @@ what is comparable on a shared, noisy machine. Groups ``replay-store`` / ``repla
 replay table, group ``update`` (seeds, algo) an update table, and the other benchmarks with
 ``extra_info["seeds"]`` (training episodes) the training table; every table prints the cost
 per seed and its ratio to the population of 1 of the same kind, and the update and training
-tables compare with the 150 ms reference per training episode (DESIGN section 9).
+tables compare with the 150 ms reference per training episode (docs/architecture.md section 9).
 
     python tests/benchmarks/summarise.py .benchmarks/latest.json
 """
@@ -50,7 +50,8 @@ def summarise(path: Path) -> str:
     return "\n".join(lines + extra)
 
 
-REFERENCE_MS = 150.0  # a public HER-PDQN implementation per training episode (DESIGN sec. 9)
+# A public HER-PDQN implementation per training episode (docs/architecture.md section 9).
+REFERENCE_MS = 150.0
 UPDATES_PER_EPISODE = 40  # the paper's M
 REPLAY_GROUPS = ("replay-store", "replay-sample")
 UPDATE_GROUP = "update"

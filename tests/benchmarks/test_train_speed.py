@@ -2,8 +2,9 @@
 
 One episode = 100 env steps for every member, storing it with HER future:4, and M = 40 updates
 of batch 128 (hidden 128-64): what a public HER-PDQN implementation spends about 150 ms of one
-core on (DESIGN section 9). ``extra_info["seeds"]`` lets ``summarise.py`` print the cost per
-seed and the ratio of a population of 10 to a population of 1, both from the same run.
+core on (docs/architecture.md section 9). ``extra_info["seeds"]`` lets ``summarise.py``
+print the cost per seed and the ratio of a population of 10 to a population of 1, both from
+the same run.
 """
 
 from __future__ import annotations

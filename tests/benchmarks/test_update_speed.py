@@ -9,8 +9,9 @@ updates), and the Adam state exists before timing starts.
 
 ``extra_info`` names the algorithm and the population; ``summarise.py`` prints the cost per
 seed, the per-seed ratio of S=10 to S=1 and 40 x the per-seed step (the updates of one
-seed-episode) against the 150 ms reference per training episode (DESIGN section 9), all from
-one run. ``make test`` runs each body once as a correctness test (``--benchmark-disable``).
+seed-episode) against the 150 ms reference per training episode (docs/architecture.md
+section 9), all from one run. ``make test`` runs each body once as a correctness test
+(``--benchmark-disable``).
 """
 
 from __future__ import annotations

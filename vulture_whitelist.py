@@ -1,0 +1,20 @@
+"""Names the dead-code check (``make lint``: vulture) cannot see being used.
+
+Each entry says who uses it; anything else vulture reports is dead and goes.
+"""
+
+from envs import multi_uav_nav_v0, uav_nav_clutter, uav_nav_obstacles, uav_nav_wall
+
+# Registered by entry-point strings in envs/__init__.py (gymnasium.make / make_vec).
+uav_nav_obstacles.UAVNavObstaclesEnv
+uav_nav_obstacles.UAVNavObstaclesVectorEnv
+uav_nav_wall.UAVNavWallEnv
+uav_nav_wall.UAVNavWallVectorEnv
+uav_nav_clutter.UAVNavClutterEnv
+uav_nav_clutter.UAVNavClutterVectorEnv
+
+# PettingZoo API (read by pettingzoo.test and wrappers).
+multi_uav_nav_v0.MultiUAVNavEnv.np_random_seed
+
+# A pytest fixture used through @pytest.mark.usefixtures("one_thread").
+one_thread

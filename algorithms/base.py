@@ -17,8 +17,8 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
+from algorithms.batches import EpisodeBatch
 from algorithms.her import HERConfig
-from algorithms.replay import EpisodeBatch
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,8 @@ from algorithms.base import (
     finite_members,
     soft_update,
 )
-from algorithms.replay import EpisodeBatch, PopulationReplay
+from algorithms.batches import EpisodeBatch
+from algorithms.replay import PopulationReplay
 
 DRAW_BLOCK = 128
 """Steps of exploration randomness drawn at once per member (>= the 100-step episodes)."""
@@ -52,6 +53,8 @@ class TrainBatch(NamedTuple):
     """float32 [S, N, D]: ``observation`` of the next state."""
     terminated: torch.Tensor
     """float32 [S, N]: 1.0 where the transition ends the episode (no bootstrapping)."""
+    aux: torch.Tensor | None = None
+    """float32 [S, N, A]: what the algorithm stored beside ``x`` (``aux_dim``), else None."""
 
 
 class OffPolicyAgent:
@@ -63,7 +66,6 @@ class OffPolicyAgent:
     """
 
     Config: ClassVar[type[OffPolicyConfig]] = OffPolicyConfig
-
     critic: torch.nn.Module
     critic_target: torch.nn.Module
     critic_params: list[torch.Tensor]
@@ -110,6 +112,7 @@ class OffPolicyAgent:
             config.her,
             goal_fns.compute_reward if goal_fns else None,
             goal_fns.compute_terminated if goal_fns else None,
+            aux_dim=self.replay_aux_dim(),
         )
         self.episodes = 0
         self.diverged = np.zeros(self.num_members, dtype=bool)
@@ -124,6 +127,10 @@ class OffPolicyAgent:
         self.build()
         if not self._networks:
             raise TypeError(f"{type(self).__name__}.build() must call init_networks(...)")
+
+    def replay_aux_dim(self) -> int:
+        """Values per step stored beside ``x`` (default none); see :class:`TrainBatch`."""
+        return 0
 
     # ---------------------------------------------------------------- written by subclasses
     def build(self) -> None:
@@ -287,6 +294,7 @@ class OffPolicyAgent:
             reward=self._tensor(b.reward),
             next_obs=self._tensor(b.next_observation),
             terminated=self._tensor(b.terminated),
+            aux=None if b.aux is None else self._tensor(b.aux),
         )
 
     def update(self, n: int) -> dict[str, np.ndarray]:

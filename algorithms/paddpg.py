@@ -4,26 +4,28 @@ Space"): DDPG on the continuous relaxation of the hybrid action; population-batc
 The actor ``pi(s||g) -> (scores [K], x [P])`` (both through ``tanh``, in [-1, 1]) relaxes
 the discrete choice into ``K`` continuous scores; the executed action is ``k = argmax
 scores`` with the parameters ``x``. The critic ``Q(s||g, scores, x) -> R`` scores the relaxed
-action. The replay stores ``k`` and ``x`` as for every algorithm; for the critic input of a
-stored transition the scores are rebuilt as ``one-hot(k)`` mapped to {-1, 1} (``2 one_hot -
-1``), the relaxed action closest to "choose ``k``".
+action. As in Hausknecht & Stone (and the MP-DQN authors' PA-DDPG), the replay stores the
+continuous action the agent executed, scores included (``EpisodeBatch.aux``), so the critic is
+trained on the same kind of input it is queried at in the target and in the actor loss.
+
+Exploration (Hausknecht & Stone's epsilon-greedy): with probability ``epsilon`` the scores and
+the parameters are uniform in [-1, 1] (so ``k``, their argmax, is uniform over the actions),
+otherwise the actor's scores and its parameters plus Gaussian noise.
 
 Critic target ``y = r + gamma (1 - terminated) Q'(s'||g, pi'(s'||g))``; actor loss
 ``-Q(s||g, pi(s||g))`` (deterministic policy gradient through the relaxed scores and the
 parameters). ``tanh`` bounds the outputs instead of the paper's inverting gradients.
-
-Exploration is the base class's (paper Algorithm 1 style): with probability ``epsilon`` a
-uniform random ``(k, x)``, otherwise ``k`` = argmax of the greedy scores and ``x`` plus
-Gaussian noise; the scores themselves get no noise.
 """
 
 from __future__ import annotations
 
 from typing import ClassVar
 
+import numpy as np
 import torch
 
 from algorithms.base import OffPolicyConfig
+from algorithms.batches import EpisodeBatch
 from algorithms.networks import PopulationMLP
 from algorithms.off_policy import OffPolicyAgent, TrainBatch
 
@@ -47,6 +49,8 @@ class PADDPG(OffPolicyAgent):
             self.actions.num_params,
             self.actions.num_actions,
         )
+        self._scores_key: int | None = None  # the training episode _scores belongs to
+        self._scores: list[np.ndarray] = []  # executed scores [S, E, K], one per step
         streams = self.init_streams
         self.init_networks(
             critic=PopulationMLP(
@@ -69,14 +73,63 @@ class PADDPG(OffPolicyAgent):
         scores, x = self.policy(self.actor, obs, goal)
         return scores.argmax(-1), x
 
+    # ---------------------------------------------------------------- exploration and storage
+    def replay_aux_dim(self) -> int:
+        return self.actions.num_actions  # the executed scores, stored with every step
+
+    def draw_exploration(self, rng: np.random.Generator, steps: int, e: int) -> dict:
+        p, n_act = self.actions.num_params, self.actions.num_actions
+        return {
+            "coin": rng.random((steps, e)),
+            "scores": rng.uniform(-1.0, 1.0, size=(steps, e, n_act)),
+            "x": rng.uniform(-1.0, 1.0, size=(steps, e, p)),
+            "noise": rng.normal(0.0, self.cfg.noise_std, size=(steps, e, p)),
+        }
+
+    def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:
+        o, g = self.obs_tensors(obs)
+        with torch.no_grad():
+            scores_t, x_t = self.policy(self.actor, o, g)
+        scores = scores_t.cpu().numpy().astype(np.float32)
+        x = x_t.cpu().numpy().astype(np.float32)
+        if explore:
+            key = self.episodes
+            if self._scores_key != key:  # a new training episode: a new score record
+                self._scores_key, self._scores = key, []
+            draws = self._step_draws(o.shape[1])
+            uniform = (draws["coin"] < self.cfg.epsilon(self.episodes))[..., None]
+            scores = np.where(uniform, draws["scores"], scores).astype(np.float32)
+            noisy = np.clip(x + draws["noise"], -1.0, 1.0)
+            x = np.where(uniform, draws["x"], noisy).astype(np.float32)
+            self._scores.append(scores)
+        k = scores.argmax(-1).astype(np.int64)
+        self.diverged |= ~(np.isfinite(x).all(axis=(1, 2)) & np.isfinite(scores).all(axis=(1, 2)))
+        x[self.diverged] = 0.0
+        k[self.diverged] = 0
+        return k, x
+
+    def store_episode(self, batch: EpisodeBatch) -> None:
+        """Store the episode with the scores :meth:`act` executed at each of its steps."""
+        s, e, horizon = batch.k.shape
+        aux = np.zeros((s, e, horizon, self.actions.num_actions), dtype=np.float32)
+        played = np.stack(self._scores, axis=2) if self._scores_key == self.episodes else None
+        if played is None or played.shape[2] < int(batch.length.max()):
+            raise ValueError(
+                "PA-DDPG stores the scores it executed: every step of the episode must come "
+                "from act(obs, explore=True) of this training episode"
+            )
+        aux[:, :, : played.shape[2]] = played[:, :, :horizon]
+        self._scores_key = None
+        super().store_episode(batch._replace(aux=aux))
+
+    # ---------------------------------------------------------------- losses
     def critic_loss(self, b: TrainBatch) -> torch.Tensor:
+        assert b.aux is not None, "PA-DDPG's replay stores the executed scores"
         with torch.no_grad():
             scores_next, x_next = self.policy(self.actor_target, b.next_obs, b.goal)
             q_next = self.critic_target(b.next_obs, b.goal, scores_next, x_next)
             target = b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next[..., 0]
-            one_hot = torch.nn.functional.one_hot(b.k, self.actions.num_actions)
-            scores = 2.0 * one_hot.to(torch.float32) - 1.0
-        q = self.critic(b.obs, b.goal, scores, b.x)[..., 0]
+        q = self.critic(b.obs, b.goal, b.aux, b.x)[..., 0]
         return (q - target).pow(2).mean(1)
 
     def actor_loss(self, b: TrainBatch) -> torch.Tensor:

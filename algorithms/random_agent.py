@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from algorithms import seeding
 from algorithms.base import GoalFunctions, HybridActionSpec
-from algorithms.replay import EpisodeBatch
+from algorithms.batches import EpisodeBatch
 
 
 @dataclass(frozen=True)

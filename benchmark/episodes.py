@@ -19,7 +19,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from algorithms.base import Algorithm
-from algorithms.replay import EpisodeBatch
+from algorithms.batches import EpisodeBatch
 from benchmark.batched import BatchedEnv, Obs
 
 OUTCOME_FLAGS = ("is_success", "crashed", "collided")

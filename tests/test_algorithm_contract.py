@@ -17,6 +17,7 @@ import torch
 
 import algorithms
 from algorithms.base import GoalFunctions, HybridActionSpec, OffPolicyConfig
+from algorithms.her import HERConfig
 from benchmark.loop import LoopConfig, make_agent, train
 
 ENV_ID = "PAMDP/UAVNav-v0"
@@ -24,12 +25,25 @@ ALGORITHMS = sorted(algorithms.REGISTRY)
 SMALL_LOOP = LoopConfig(episodes=3, updates_per_episode=4, eval_every=3, eval_goals=4)
 
 
-def small_config(cls: type) -> Any:
-    """The algorithm's default config with small networks and batches, for speed."""
+def small_config(cls: type, her_mode: str | None = None) -> Any:
+    """The algorithm's default config with small networks and batches, for speed; with
+    ``her_mode``, HER future:4 relabelled at that time ("store" or "sample")."""
     config = cls.Config()
     if isinstance(config, OffPolicyConfig):
         config = dataclasses.replace(config, hidden=(32, 32), batch_size=32, buffer_size=2_000)
+        if her_mode is not None:
+            config = dataclasses.replace(config, her=HERConfig("future", 4, her_mode))
     return config
+
+
+CASES = [(name, None) for name in ALGORITHMS] + [
+    (name, mode)
+    for name in ALGORITHMS
+    if issubclass(algorithms.REGISTRY[name].Config, OffPolicyConfig)
+    for mode in ("store", "sample")
+]
+"""(algorithm, HER mode): every algorithm's defaults, and each off-policy one with HER
+relabelled at store time and at sample time."""
 
 
 def random_obs(space: gym.spaces.Dict, s: int, e: int, seed: int) -> dict[str, np.ndarray]:
@@ -83,11 +97,11 @@ def test_act_shapes_dtypes_and_bounds(name: str, explore: bool, env: gym.Env) ->
     assert batch_space.contains(spec.to_env(k.reshape(-1), x.reshape(15, -1)))
 
 
-@pytest.mark.parametrize("name", ALGORITHMS)
-def test_same_seeds_give_identical_numbers(name: str) -> None:
+@pytest.mark.parametrize(("name", "her_mode"), CASES)
+def test_same_seeds_give_identical_numbers(name: str, her_mode: str | None) -> None:
     cls = algorithms.REGISTRY[name]
-    a = train(ENV_ID, cls, small_config(cls), [3, 4], SMALL_LOOP)
-    b = train(ENV_ID, cls, small_config(cls), [3, 4], SMALL_LOOP)
+    a = train(ENV_ID, cls, small_config(cls, her_mode), [3, 4], SMALL_LOOP)
+    b = train(ENV_ID, cls, small_config(cls, her_mode), [3, 4], SMALL_LOOP)
     for key in a.train:
         if key != "wall_s":
             np.testing.assert_array_equal(a.train[key], b.train[key], err_msg=key)
@@ -97,11 +111,14 @@ def test_same_seeds_give_identical_numbers(name: str) -> None:
         torch.testing.assert_close(value, parameters_of_member(b.agent, 1)[key], rtol=0, atol=0)
 
 
-@pytest.mark.parametrize("name", ALGORITHMS)
-def test_member_trained_in_a_population_equals_member_trained_alone(name: str) -> None:
+@pytest.mark.parametrize(("name", "her_mode"), CASES)
+def test_member_trained_in_a_population_equals_member_trained_alone(
+    name: str, her_mode: str | None
+) -> None:
     cls = algorithms.REGISTRY[name]
-    population = train(ENV_ID, cls, small_config(cls), [5, 6, 7, 8], SMALL_LOOP)
-    alone = train(ENV_ID, cls, small_config(cls), [7], SMALL_LOOP)
+    config = small_config(cls, her_mode)
+    population = train(ENV_ID, cls, config, [5, 6, 7, 8], SMALL_LOOP)
+    alone = train(ENV_ID, cls, config, [7], SMALL_LOOP)
     in_pop = population.train["member"] == 2
     for key in ("return", "success", "length"):
         np.testing.assert_array_equal(population.train[key][in_pop], alone.train[key], err_msg=key)

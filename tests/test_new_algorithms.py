@@ -13,6 +13,8 @@ from algorithms.dqn_discrete import DQNDiscrete, DQNDiscreteConfig
 from algorithms.her import HERConfig
 from algorithms.mpdqn import MPDQN
 from algorithms.paddpg import PADDPG
+from benchmark.batched import SingleAgentEnvs
+from benchmark.episodes import AgentPolicy, play
 from benchmark.loop import LoopConfig, train
 from envs.uav_nav import UAVNavEnv
 
@@ -179,3 +181,46 @@ def test_paddpg_greedy_k_is_argmax_of_scores() -> None:
         scores, params = agent.policy(agent.actor, o, g)
     np.testing.assert_array_equal(k, scores.argmax(-1).numpy())
     np.testing.assert_array_equal(x, params.numpy())
+
+
+def _paddpg_after_one_episode(epsilon: float) -> PADDPG:
+    """A PA-DDPG population of 2 that has stored one exploring episode (epsilon fixed)."""
+    env = SingleAgentEnvs(ENV_ID, 2, {})
+    obs_space, act_space = env.spaces()
+    config = OffPolicyConfig(**{**SMALL, "epsilon_start": epsilon, "epsilon_end": epsilon})
+    agent = PADDPG(obs_space, act_space, config, [0, 1], goal_fns=env.goal_functions())
+    ep = play(env, AgentPolicy(agent, env, explore=True), [5, 6], record_members=2)
+    agent.store_episode(ep.transitions)
+    return agent
+
+
+@pytest.mark.parametrize("epsilon", [0.0, 0.5, 1.0])
+def test_paddpg_replay_stores_the_executed_scores(epsilon: float) -> None:
+    """Hausknecht & Stone store the continuous action the agent executed, scores included:
+    the stored scores are the actor's (greedy steps) or the uniform exploration scores, and
+    the executed k is always their argmax (never a one-hot rebuilt from k)."""
+    agent = _paddpg_after_one_episode(epsilon)
+    rep = agent.replay
+    for s in range(2):
+        n = int(rep.sizes[s])
+        aux, k = rep.aux[s, :n], rep.k[s, :n]
+        real = ~rep.relabelled[s, :n]
+        np.testing.assert_array_equal(aux.argmax(-1), k)
+        assert np.all(np.abs(aux) <= 1.0) and not np.all(np.isin(aux, (-1.0, 1.0)))
+        if epsilon == 0.0:  # every step greedy: the actor's scores at the stored observation
+            obs = torch.as_tensor(rep.observation[s, :n][real][None])
+            goal = torch.as_tensor(agent.inputs.goal(rep.desired_goal[s, :n][real])[None])
+            with torch.no_grad():
+                scores, _ = agent.policy(agent.actor, obs.expand(2, -1, -1), goal.expand(2, -1, -1))
+            np.testing.assert_allclose(aux[real], scores[s].numpy(), rtol=0, atol=1e-6)
+
+
+def test_paddpg_critic_is_trained_on_the_stored_scores() -> None:
+    """The critic loss reads the stored scores: changing them changes the loss."""
+    agent = _paddpg_after_one_episode(0.5)
+    batch = agent.sample()
+    assert batch.aux is not None and batch.aux.shape == (2, SMALL["batch_size"], 2)
+    with torch.no_grad():
+        loss = agent.critic_loss(batch)
+        flipped = agent.critic_loss(batch._replace(aux=-batch.aux))
+    assert not torch.equal(loss, flipped)

@@ -20,8 +20,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from algorithms.batches import EpisodeBatch, TransitionBatch
 from algorithms.her import STRATEGIES, HERConfig
-from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
+from algorithms.replay import PopulationReplay
 from envs.uav_nav import UAVNavEnv
 
 SPACING = 25.0  # > 2 * (goal radius 10 + jitter): distinct states never reach each other
@@ -49,6 +50,8 @@ def goal_dim(env: UAVNavEnv) -> int:
 def make_buffer(
     env: UAVNavEnv, num_members: int, capacity: int, her: str | HERConfig
 ) -> PopulationReplay:
+    if isinstance(her, str) and "@" not in her:
+        her += "@store"  # this module tests HER at store time; tests/test_her_sample.py the other
     return PopulationReplay(
         num_members,
         capacity,
@@ -118,7 +121,7 @@ def synthetic(
 def stored(buf: PopulationReplay, s: int) -> dict[str, np.ndarray]:
     """Member ``s``'s stored rows, in ring-position order."""
     n = int(buf.sizes[s])
-    return {name: getattr(buf, name)[s, :n] for name in PopulationReplay._FIELDS}
+    return {name: getattr(buf, name)[s, :n] for name in buf.fields}
 
 
 def decode(rows: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -178,7 +181,10 @@ def test_her_config_parse() -> None:
     assert HERConfig.parse(None) == HERConfig("none")
     assert HERConfig.parse({"strategy": "final", "m": 8}) == HERConfig("final", 8)
     assert not HERConfig("none").enabled and HERConfig().enabled
-    for spec in ("future:4", "final:1", "episode:7", "none"):
+    assert HERConfig.parse("future:4@sample") == HERConfig("future", 4, "sample")
+    assert HERConfig.parse("future:4") == HERConfig.parse("future:4@sample")  # the default
+    assert HERConfig("none", mode="sample") == HERConfig("none")  # no HER: the mode is moot
+    for spec in ("future:4@store", "final:1@sample", "episode:7@store", "none"):
         assert HERConfig.parse(spec).to_spec() == spec
         assert HERConfig.parse(HERConfig.parse(spec)) == HERConfig.parse(spec)
 
@@ -191,6 +197,8 @@ def test_her_config_parse() -> None:
         ("future:two", "m must be an integer >= 0"),
         ({"strategy": "future", "k": 4}, "unknown HER option"),
         (3, "HER spec must be"),
+        ("future:4@later", "mode 'later' is not allowed; choose one of"),
+        ({"strategy": "future", "m": 4, "mode": "online"}, "mode 'online' is not allowed"),
     ],
 )
 def test_her_config_parse_errors(spec: Any, match: str) -> None:
@@ -223,7 +231,7 @@ def test_rewards_terminations_and_goals_agree_with_env(
     rng = np.random.default_rng(seed)
     lengths = rng.integers(1, horizon + 1, size=(s, e))
     eps = synthetic(env, rng, lengths, horizon)
-    her = HERConfig(strategy, m)
+    her = HERConfig(strategy, m, "store")
     buf = make_buffer(env, s, 10_000, her)
     buf.store(eps, rngs(*range(seed % 1000, seed % 1000 + s)))
     for member in range(s):
@@ -283,7 +291,7 @@ def test_goal_strategies_cover_their_range(strategy: str) -> None:
     length, m = 6, 8
     lengths = np.full((1, 40), length)
     eps = synthetic(env, np.random.default_rng(1), lengths, length)
-    buf = make_buffer(env, 1, 100_000, HERConfig(strategy, m))
+    buf = make_buffer(env, 1, 100_000, HERConfig(strategy, m, "store"))
     buf.store(eps, rngs(5))
     rows = stored(buf, 0)
     check_goal_indices(rows, strategy, uid_lengths(lengths))
@@ -321,7 +329,7 @@ def test_crash_keeps_termination_and_crash_reward(options: str, strategy: str) -
     env = get_env(options)
     lengths = np.full((1, 10), 3)
     eps = synthetic(env, np.random.default_rng(4), lengths, 5, crash_prob=1.0, success_prob=0.0)
-    buf = make_buffer(env, 1, 10_000, HERConfig(strategy, 4))
+    buf = make_buffer(env, 1, 10_000, HERConfig(strategy, 4, "store"))
     buf.store(eps, rngs(0))
     rows = stored(buf, 0)
     crash = rows["crashed"]
@@ -342,7 +350,7 @@ def test_crash_keeps_termination_and_crash_reward(options: str, strategy: str) -
 @pytest.mark.parametrize("her", ["none", "future:1", "future:4", "final:2", "episode:3"])
 def test_m_to_one_counts(her: str) -> None:
     env = get_env()
-    cfg = HERConfig.parse(her)
+    cfg = HERConfig.parse(her + "@store")
     cap = 200
     buf = make_buffer(env, 2, cap, cfg)
     assert len(buf) == 0 and buf.sizes.dtype == np.int64
@@ -372,7 +380,7 @@ def test_ring_buffer_wraparound(seed: int, capacity: int, strategy: str) -> None
     """Fill far past capacity: the buffer holds exactly the newest ``capacity`` rows written,
     in ring order, and their goals still come from the right states of their own episode."""
     env = get_env()
-    her = HERConfig(strategy, 3)
+    her = HERConfig(strategy, 3, "store")
     buf = make_buffer(env, 2, capacity, her)
     rng = np.random.default_rng(seed)
     log: list[list[tuple[int, int, bool]]] = [[], []]  # (uid, t, relabelled) per written row
@@ -415,11 +423,12 @@ def test_member_independence() -> None:
         lengths = rng.integers(1, 11, size=(3, 2))
         eps = synthetic(env, rng, lengths, 10, uid_start=100 * i)
         pop.store(eps, pop_rngs)
-        alone.store(EpisodeBatch(*(f[1:2] for f in eps)), alone_rngs)
+        alone.store(EpisodeBatch(*(None if f is None else f[1:2] for f in eps)), alone_rngs)
         a, b = pop.sample(32, pop_rngs), alone.sample(32, alone_rngs)
         for name in TransitionBatch._fields:
-            np.testing.assert_array_equal(getattr(a, name)[1:2], getattr(b, name), err_msg=name)
-    for name in (*PopulationReplay._FIELDS, "ptrs", "sizes"):
+            if getattr(a, name) is not None:
+                np.testing.assert_array_equal(getattr(a, name)[1:2], getattr(b, name), err_msg=name)
+    for name in (*pop.fields, "written", "sizes"):
         np.testing.assert_array_equal(getattr(pop, name)[1:2], getattr(alone, name), err_msg=name)
 
 
@@ -436,6 +445,8 @@ def test_same_seeds_same_samples_and_different_seeds_differ() -> None:
 
     a, b, c = run((1, 2)), run((1, 2)), run((1, 3))
     for name in TransitionBatch._fields:
+        if getattr(a, name) is None:
+            continue
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
         np.testing.assert_array_equal(getattr(a, name)[0], getattr(c, name)[0])
     assert not np.array_equal(a.observation[1], c.observation[1])
@@ -456,8 +467,12 @@ def test_sample_shapes_dtypes_and_support() -> None:
         "reward": ((3, 128), np.float32),
         "next_observation": ((3, 128, OBS_DIM), np.float32),
         "terminated": ((3, 128), np.float32),
+        "next_achieved_goal": ((3, 128, g), np.float32),
+        "crashed": ((3, 128), np.bool_),
+        "relabelled": ((3, 128), np.bool_),
     }
-    assert set(expected) == set(TransitionBatch._fields)
+    assert set(expected) == set(TransitionBatch._fields) - {"aux"}
+    assert batch.aux is None  # the buffer stores no aux values
     for name, (shape, dtype) in expected.items():
         value = getattr(batch, name)
         assert value.shape == shape and value.dtype == dtype, name
@@ -483,7 +498,8 @@ def test_state_dict_round_trip() -> None:
     copy.load_state_dict(buf.state_dict())
     a, b = buf.sample(50, rngs(9, 8)), copy.sample(50, rngs(9, 8))
     for name in TransitionBatch._fields:
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        if getattr(a, name) is not None:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     np.testing.assert_array_equal(buf.sizes, copy.sizes)
     with pytest.raises(ValueError, match="her"):
         make_buffer(env, 2, 64, "final:4").load_state_dict(buf.state_dict())
@@ -498,7 +514,7 @@ def test_real_env_rollout() -> None:
     horizon, s_count = 60, 2
     obs_dim = env.observation_space["observation"].shape[0]
     buf = PopulationReplay(
-        s_count, 5000, obs_dim, 2, 2, HERConfig(), env.compute_reward, env.compute_terminated
+        s_count, 5000, obs_dim, 2, 2, HERConfig(mode="store"), env.compute_reward, env.compute_terminated
     )
     fields: dict[str, Any] = {
         "observation": np.zeros((s_count, 1, horizon + 1, obs_dim), np.float32),
@@ -583,7 +599,7 @@ def _bad(eps: EpisodeBatch, name: str) -> list[tuple[EpisodeBatch, str]]:
     return cases
 
 
-@pytest.mark.parametrize("name", EpisodeBatch._fields)
+@pytest.mark.parametrize("name", [f for f in EpisodeBatch._fields if f != "aux"])
 def test_malformed_episode_batch(name: str) -> None:
     env = get_env()
     buf = make_buffer(env, 2, 100, "future:4")

@@ -28,8 +28,9 @@ import torch
 import algorithms
 from algorithms import seeding
 from algorithms.base import OffPolicyConfig
+from algorithms.batches import EpisodeBatch, TransitionBatch
 from algorithms.her import HERConfig
-from algorithms.replay import EpisodeBatch, PopulationReplay, TransitionBatch
+from algorithms.replay import PopulationReplay
 from benchmark.loop import LoopConfig, Trainer
 
 ENV_ID = "PAMDP/UAVNav-v0"
@@ -120,7 +121,7 @@ def test_store_episode(benchmark: Any, pool: Pool, seeds: int, m: int) -> None:
     buf, rngs = pool.warm_buffer(seeds, m)
     rows = HORIZON * (1 + m)  # per member and call
     start = CAPACITY - rows // 2
-    buf.ptrs[:] = start  # the first timed call wraps around the end of every ring
+    buf.written[:] = start  # the first timed call wraps around the end of every ring
     cycle = itertools.cycle(pool.episodes(seeds))
     calls = 0
 

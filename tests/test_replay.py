@@ -514,7 +514,14 @@ def test_real_env_rollout() -> None:
     horizon, s_count = 60, 2
     obs_dim = env.observation_space["observation"].shape[0]
     buf = PopulationReplay(
-        s_count, 5000, obs_dim, 2, 2, HERConfig(mode="store"), env.compute_reward, env.compute_terminated
+        s_count,
+        5000,
+        obs_dim,
+        2,
+        2,
+        HERConfig(mode="store"),
+        env.compute_reward,
+        env.compute_terminated,
     )
     fields: dict[str, Any] = {
         "observation": np.zeros((s_count, 1, horizon + 1, obs_dim), np.float32),

@@ -121,7 +121,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from benchmark.store import ResultsStore
 
     loaded = [experiments.load(name) for name in args.experiment]  # all validated first
-    loaded = [e.shrunk(args.seeds, args.episodes) for e in loaded]
+    loaded = [e.only(args.only).shrunk(args.seeds, args.episodes) for e in loaded]
     store = ResultsStore(args.results)
     for exp in loaded:
         for job in exp.jobs():
@@ -266,6 +266,9 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("experiment", nargs="+", help="experiment names or paths to .toml files")
     r.add_argument("--seeds", type=_positive_int, help="shrink: seeds 0..N-1 for every run")
     r.add_argument("--episodes", type=_positive_int, help="shrink: N episodes for every run")
+    r.add_argument(
+        "--only", action="append", metavar="LABEL", help="run only this run label (repeatable)"
+    )
     r.add_argument("--executor", default="local", choices=["local", "ray"])
     r.add_argument("--workers", type=_positive_int, help="parallel jobs (default: cores)")
     r.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")

@@ -188,16 +188,18 @@ def empty_batch(s: int, e: int, horizon: int, d: int, g: int, p: int) -> Episode
 
 
 def member_metrics(ep: Episodes, members: int, agents: int) -> dict[str, np.ndarray]:
-    """Per member (means over its slots), float64 [S]: ``return``, ``success``, ``length``,
-    ``team_success`` (every UAV of a copy succeeded), ``collision_rate`` (fraction of UAVs
-    that collided with another), ``mean_steps`` (mean length of the successful episodes,
-    NaN where none succeeded)."""
+    """Per member (means over its slots), float64 [S]: ``return``, ``success``, ``crash``
+    (left the field, hit an obstacle or another UAV), ``timeout`` (neither, until the time
+    limit), ``length``, ``team_success`` (every UAV of a copy succeeded), ``collision_rate``
+    (fraction of UAVs that collided with another), ``mean_steps`` (mean length of the
+    successful episodes, NaN where none succeeded). ``success + crash + timeout = 1``."""
     s = members
 
     def per_member(a: np.ndarray) -> np.ndarray:
         return a.reshape(s, -1)
 
     success = per_member(ep.success)
+    crashed = ep.flags["crashed"] & ~ep.success
     steps = np.where(success, per_member(ep.length), 0).sum(1)
     n_success = success.sum(1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -205,6 +207,8 @@ def member_metrics(ep: Episodes, members: int, agents: int) -> dict[str, np.ndar
     return {
         "return": per_member(ep.returns).mean(1),
         "success": success.mean(1),
+        "crash": per_member(crashed).mean(1),
+        "timeout": per_member(~(ep.success | crashed)).mean(1),
         "length": per_member(ep.length).mean(1),
         "team_success": ep.success.reshape(s, -1, agents).all(2).mean(1),
         "collision_rate": per_member(ep.flags["collided"]).mean(1),

@@ -132,6 +132,17 @@ class Experiment:
                     )
         return out
 
+    def only(self, labels: list[str] | None) -> Experiment:
+        """The same experiment with only the runs ``labels`` (the CLI's ``--only``); None
+        keeps every run. An unknown label is a ConfigError listing the experiment's."""
+        if not labels:
+            return self
+        known = [run.label for run in self.runs]
+        unknown = sorted(set(labels) - set(known))
+        if unknown:
+            raise ConfigError(f"{self.path}: --only {unknown}: no such run; runs: {known}")
+        return dataclasses.replace(self, runs=tuple(r for r in self.runs if r.label in labels))
+
     def shrunk(self, seeds: int | None = None, episodes: int | None = None) -> Experiment:
         """The same experiment with ``seeds`` seeds (0..seeds-1) and/or ``episodes``
         episodes per run (the CLI's ``--seeds`` / ``--episodes``)."""

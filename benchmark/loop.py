@@ -34,10 +34,13 @@ EVAL_COLUMNS = (
     "seed",
     "episode",
     "success_rate",
+    "crash_rate",
+    "timeout_rate",
     "mean_return",
     "mean_steps",
     "diverged",
 )
+"""``success_rate + crash_rate + timeout_rate = 1``: how the evaluation episodes ended."""
 MULTI_TRAIN_COLUMNS = (
     "member",
     "seed",
@@ -53,6 +56,8 @@ MULTI_EVAL_COLUMNS = (
     "seed",
     "episode",
     "success_rate",
+    "crash_rate",
+    "timeout_rate",
     "team_success_rate",
     "collision_rate",
     "mean_return",
@@ -190,6 +195,8 @@ def train(
                 **ids,
                 "episode": np.full(s, trained),
                 "success_rate": m["success"],
+                "crash_rate": m["crash"],
+                "timeout_rate": m["timeout"],
                 "team_success_rate": m["team_success"],
                 "collision_rate": m["collision_rate"],
                 "mean_return": m["return"],

@@ -32,3 +32,24 @@ def test_diverged_flag_is_recorded_as_it_was_at_each_evaluation() -> None:
     assert result.diverged.all()
     assert not ev["diverged"][ev["episode"] == 0].any()
     assert ev["diverged"][ev["episode"] == 3].all()
+
+
+def test_evaluation_outcomes_partition_the_episodes() -> None:
+    """Every evaluation episode ends in exactly one of success, crash, timeout; on the
+    obstacle ring, random flight crashes often (docs/envs.md: 0.32 of first episodes)."""
+    from algorithms.random_agent import RandomConfig
+
+    loop = LoopConfig(episodes=1, updates_per_episode=0, eval_every=1, eval_goals=50)
+    result = train("PAMDP/UAVNavObstacles-v0", REGISTRY["random"], RandomConfig(), [0, 1], loop)
+    ev = result.evaluation
+    total = ev["success_rate"] + ev["crash_rate"] + ev["timeout_rate"]
+    np.testing.assert_allclose(total, 1.0)
+    assert (ev["crash_rate"] > 0.1).all() and (ev["timeout_rate"] > 0.1).all()
+    assert list(ev)[:6] == [
+        "member",
+        "seed",
+        "episode",
+        "success_rate",
+        "crash_rate",
+        "timeout_rate",
+    ]

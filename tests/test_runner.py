@@ -374,3 +374,13 @@ def test_paper_figures_refuses_a_results_file(tmp_path: Path) -> None:
         text=True,
     )
     assert proc.returncode == 2 and "is a file, not a folder" in proc.stderr
+
+
+def test_only_restricts_a_run_to_named_labels(tmp_path: Path) -> None:
+    exp = experiments.load("baselines")
+    part = exp.only(["PA-DDPG", "HER-PA-DDPG"])
+    assert {j.label for j in part.jobs()} == {"PA-DDPG", "HER-PA-DDPG"}
+    assert len(part.jobs()) == 8  # 2 runs x 4 envs
+    assert exp.only(None) is exp
+    with pytest.raises(ConfigError, match=r"--only \['PADDPG'\]: no such run"):
+        exp.only(["PADDPG"])

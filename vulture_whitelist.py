@@ -18,3 +18,7 @@ multi_uav_nav_v0.MultiUAVNavEnv.np_random_seed
 
 # A pytest fixture used through @pytest.mark.usefixtures("one_thread").
 one_thread
+
+# Stable-Baselines3 callback hooks (called by SB3's learn loop).
+_on_rollout_start
+_on_step

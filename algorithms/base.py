@@ -151,6 +151,11 @@ class HybridActionSpec:
         )
         return np.asarray(k, dtype=np.int64), params
 
+    def to_agent(self, real: np.ndarray) -> np.ndarray:
+        """float [N, P] parameters in real units -> float32 [N, P] in [-1, 1] (inverse of
+        :meth:`to_env`'s rescaling)."""
+        return ((np.asarray(real, dtype=np.float32) - self._mid) / self._half).astype(np.float32)
+
     def action_mask(self) -> np.ndarray:
         """bool [K, P]: which parameters belong to each action."""
         mask = np.zeros((self.num_actions, self.num_params), dtype=bool)

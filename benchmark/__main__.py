@@ -196,12 +196,14 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_rollouts(args: argparse.Namespace) -> int:
+    from benchmark.episode_logs import write_episode_logs
     from benchmark.references import write_references
     from benchmark.rollouts import write_joint_trajectories, write_trajectories
 
     root = Path(args.results)
     print(f"wrote {write_references(root, args.eval_goals)}")
-    for path in write_trajectories(root) + write_joint_trajectories(root):
+    written = write_trajectories(root) + write_joint_trajectories(root)
+    for path in written + write_episode_logs(root):
         print(f"wrote {path}")
     return 0
 

@@ -117,11 +117,15 @@ class TrainResult:
 def make_agent(
     algo_cls: type, algo_config: Any, env_id: str, seeds: list[int], env_options: dict[str, Any]
 ) -> Algorithm:
-    """An algorithm for ``env_id``, given the env's spaces and goal functions."""
+    """An algorithm for ``env_id``, given the env's spaces and goal functions (an algorithm
+    that trains itself gets the env id and options instead, to build its own envs)."""
     env = make_envs(env_id, 1, env_options)
     obs_space, act_space = env.spaces()
     goal_fns = env.goal_functions()
     env.close()
+    if getattr(algo_cls, "trains_itself", False):
+        options = {"env_id": env_id, "env_options": env_options}
+        return algo_cls(obs_space, act_space, algo_config, seeds, **options)
     return algo_cls(obs_space, act_space, algo_config, seeds, goal_fns=goal_fns)
 
 
@@ -174,6 +178,8 @@ def train(
     on_episode: Callable[[int], None] | None = None,
 ) -> TrainResult:
     """Train a population (one member per seed) and return its metrics."""
+    if getattr(algo_cls, "trains_itself", False):
+        return _train_itself(env_id, algo_cls, algo_config, seeds, loop, on_episode)
     start = time.perf_counter()
     trainer = Trainer(env_id, algo_cls, algo_config, seeds, loop)
     multi = env_id in MULTI_AGENT_ENVS
@@ -190,20 +196,8 @@ def train(
 
     def evaluate(trained: int) -> None:
         m = trainer.evaluator(trainer.agent)
-        eval_rows.append(
-            {
-                **ids,
-                "episode": np.full(s, trained),
-                "success_rate": m["success"],
-                "crash_rate": m["crash"],
-                "timeout_rate": m["timeout"],
-                "team_success_rate": m["team_success"],
-                "collision_rate": m["collision_rate"],
-                "mean_return": m["return"],
-                "mean_steps": m["mean_steps"],
-                "diverged": diverged().copy(),  # this point's state, not a live view
-            }
-        )
+        # diverged: this point's state, not a live view of the agent's array
+        eval_rows.append({**ids, "episode": np.full(s, trained), **_eval_row(m, diverged().copy())})
 
     evaluate(0)  # the untrained policy: learning curves start at episode 0
     for episode in range(loop.episodes):
@@ -221,6 +215,69 @@ def train(
         episode_wall_s=np.asarray(wall),
         agent=trainer.agent,
         diverged=diverged().copy(),
+        wall_s=time.perf_counter() - start,
+    )
+
+
+def _eval_row(m: dict[str, np.ndarray], diverged: np.ndarray) -> dict[str, np.ndarray]:
+    """An evaluation row (without member, seed, episode) from the evaluator's metrics."""
+    return {
+        "success_rate": m["success"],
+        "crash_rate": m["crash"],
+        "timeout_rate": m["timeout"],
+        "team_success_rate": m["team_success"],
+        "collision_rate": m["collision_rate"],
+        "mean_return": m["return"],
+        "mean_steps": m["mean_steps"],
+        "diverged": diverged,
+    }
+
+
+def _train_itself(
+    env_id: str,
+    algo_cls: type,
+    algo_config: Any,
+    seeds: list[int],
+    loop: LoopConfig,
+    on_episode: Callable[[int], None] | None,
+) -> TrainResult:
+    """An algorithm with its own training loop (an outside implementation such as
+    :mod:`benchmark.sb3_crosscheck`): it trains every seed itself and calls back at the
+    suite's evaluation points; evaluation is the suite's own :class:`Evaluator`."""
+    start = time.perf_counter()
+    agent = make_agent(algo_cls, algo_config, env_id, seeds, loop.env_options)
+    evaluator = Evaluator(env_id, 1, loop.eval_goals, loop.eval_seed, loop.env_options)
+    evaluations: dict[tuple[int, int], dict[str, np.ndarray]] = {}
+
+    def evaluate(one_member: Any, trained: int, member: int) -> None:
+        row = _eval_row(evaluator(one_member), np.zeros(1, dtype=bool))
+        evaluations[(trained, member)] = row
+
+    metrics, wall = agent.train_population(loop, evaluate, on_episode)
+    evaluator.close()
+    s = len(seeds)
+    ids = {"member": np.arange(s), "seed": np.asarray(seeds, dtype=np.int64)}
+    eval_rows = [
+        {
+            **ids,
+            "episode": np.full(s, point),
+            **{
+                key: np.concatenate([evaluations[(point, m)][key] for m in range(s)])
+                for key in evaluations[(point, 0)]
+            },
+        }
+        for point in sorted({p for p, _ in evaluations})
+    ]
+    train_rows = [
+        {**ids, "episode": np.full(s, e), **{k: v[e] for k, v in metrics.items()}}
+        for e in range(loop.episodes)
+    ]
+    return TrainResult(
+        train=_columns(train_rows, TRAIN_COLUMNS),
+        evaluation=_columns(eval_rows, EVAL_COLUMNS),
+        episode_wall_s=np.asarray(wall),
+        agent=agent,
+        diverged=np.zeros(s, dtype=bool),
         wall_s=time.perf_counter() - start,
     )
 

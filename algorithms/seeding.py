@@ -14,6 +14,7 @@ that derives seeds; the stream ids are:
 | :data:`EXPLORE` | 101 | NumPy | epsilon-greedy coins, random actions, parameter noise |
 | :data:`REPLAY` | 102 | NumPy | HER goal draws and replay sampling |
 | :data:`RANDOM_POLICY` | 103 | NumPy | the random policy's actions |
+| :data:`DIAGNOSTICS` | 104 | NumPy | replay batches of ``benchmark diagnose`` |
 | :data:`TRAIN_EPISODE` | 7 | env seed | training episode ``n``'s goal (and layout) per env copy |
 | :data:`EVAL_SEED` | 1 000 000 + j | env seed | evaluation goal ``j``, the same for every run |
 
@@ -34,6 +35,7 @@ import torch
 EXPLORE = 101
 REPLAY = 102
 RANDOM_POLICY = 103
+DIAGNOSTICS = 104
 TRAIN_EPISODE = 7
 EVAL_SEED = 1_000_000
 """Env seed of evaluation goal 0 (goal ``j`` is ``EVAL_SEED + j``): far from any training

@@ -208,6 +208,40 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_diagnose(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from benchmark.config import parse_overrides
+    from benchmark.diagnostics import diagnose, write_diagnosis
+
+    if args.env not in envs.ENV_IDS:
+        raise ValueError(f"unknown env {args.env!r}; registered: {sorted(envs.ENV_IDS)}")
+    torch.set_num_threads(1)
+    algo_cls = resolve(args.algo)
+    config = build_config(algo_cls, args.her, args.set)
+    options = parse_overrides(args.env_set)
+    loop = LoopConfig(
+        episodes=args.episodes, updates_per_episode=args.updates, eval_goals=1, env_options=options
+    )
+    label = args.label or f"{args.algo} {config.her.to_spec() if hasattr(config, 'her') else ''}"
+    with tqdm(total=args.episodes, desc=f"diagnose {label} on {args.env}", unit="episode") as bar:
+        diag = diagnose(
+            args.env,
+            algo_cls,
+            config,
+            args.seeds,
+            loop,
+            args.cell,
+            args.block,
+            on_episode=lambda _: bar.update(1),
+        )
+    settings = {"algo": args.algo, "algo_config": config, "seeds": args.seeds, "loop": loop}
+    settings["env_options"] = options
+    for path in write_diagnosis(Path(args.results), args.env, label.strip(), diag, settings):
+        print(f"wrote {path}")
+    return 0
+
+
 def cmd_references(args: argparse.Namespace) -> int:
     from benchmark.references import reference_table
 
@@ -290,6 +324,23 @@ def main(argv: list[str] | None = None) -> int:
     )
     ro.add_argument("--results", default="results", type=_results_root)
     ro.add_argument("--eval-goals", type=_positive_int, default=100)
+    dg = sub.add_parser(
+        "diagnose", help="train once and record exploration, goals and value scale (docs/envs.md)"
+    )
+    dg.add_argument("--env", required=True, help=f"one of {sorted(envs.ENV_IDS)}")
+    dg.add_argument("--algo", default="pdqn")
+    dg.add_argument("--her", default=None, help="HER as strategy:m[@mode], e.g. future:4")
+    dg.add_argument("--seeds", type=parse_seeds, default=parse_seeds("0-2"))
+    dg.add_argument("--episodes", type=_positive_int, default=200)
+    dg.add_argument("--updates", type=int, default=40)
+    dg.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    dg.add_argument(
+        "--env-set", action="append", default=[], metavar="KEY=VALUE", help="an env option"
+    )
+    dg.add_argument("--label", default=None, help="folder name (default: algo and HER)")
+    dg.add_argument("--cell", type=float, default=5.0, help="grid cell size (m)")
+    dg.add_argument("--block", type=_positive_int, default=50, help="episodes per block")
+    dg.add_argument("--results", default="results", type=_results_root)
     rf = sub.add_parser(
         "references", help="scripted controller and random policy on every env (docs/envs.md)"
     )
@@ -343,6 +394,7 @@ def main(argv: list[str] | None = None) -> int:
         "report": cmd_report,
         "rollouts": cmd_rollouts,
         "references": cmd_references,
+        "diagnose": cmd_diagnose,
         "regression": cmd_regression,
         "calibrate": cmd_calibrate,
     }

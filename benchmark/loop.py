@@ -141,6 +141,8 @@ class Trainer:
         self.envs = make_envs(env_id, self.s * self.c, loop.env_options)
         self.agent = make_agent(algo_cls, algo_config, env_id, self.seeds, loop.env_options)
         self.policy = AgentPolicy(self.agent, self.envs, explore=True)
+        self.on_collect: Callable[[int, Episodes], None] | None = None
+        """Called with each training episode's data before it is stored (diagnostics)."""
         self.evaluator = Evaluator(
             env_id, self.s, loop.eval_goals, loop.eval_seed, loop.env_options
         )
@@ -160,6 +162,8 @@ class Trainer:
         per-member training metrics (:func:`benchmark.episodes.member_metrics`), each [S]."""
         ep = self.collect(episode)
         assert ep.transitions is not None
+        if self.on_collect is not None:
+            self.on_collect(episode, ep)
         self.agent.store_episode(ep.transitions)
         self.agent.update(self.loop.updates_per_episode)
         return member_metrics(ep, self.s, self.envs.agents)

@@ -189,18 +189,12 @@ class GoalInputSpec:
         return ((desired_goal - self._goal_mid) / self._goal_half).astype(np.float32)
 
 
-def soft_update(targets: list[torch.Tensor], sources: list[torch.Tensor], tau: float) -> None:
-    """Polyak averaging of every target tensor in one fused call: t <- t + tau (s - t)."""
-    with torch.no_grad():
-        torch._foreach_lerp_(targets, sources, tau)
-
-
-def clip_grad_per_member(params: Sequence[torch.Tensor], max_norm: float) -> torch.Tensor:
-    """Scale each member's gradient (the slice ``[s]`` of every parameter) to norm at most
-    ``max_norm``; return the norms before clipping, float [S]. Members never share a clip."""
-    grads = [p.grad for p in params if p.grad is not None]
-    # Accumulate parameter by parameter: ``torch.stack(...).sum(0)`` reduces a [n, 1] column
-    # (one member) in a different order than a column of [n, S], which breaks bitwise member
+def clip_grad_per_member(grads: Sequence[torch.Tensor], max_norm: float) -> torch.Tensor:
+    """Scale each member's gradient (the slice ``[s]`` of every tensor of ``grads``, in place)
+    to norm at most ``max_norm``; return the norms before clipping, float [S]. Members never
+    share a clip."""
+    # Accumulate tensor by tensor: ``torch.stack(...).sum(0)`` reduces a [n, 1] column (one
+    # member) in a different order than a column of [n, S], which breaks bitwise member
     # independence.
     sq = grads[0].pow(2).flatten(1).sum(1)
     for g in grads[1:]:

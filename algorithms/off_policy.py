@@ -27,9 +27,9 @@ from algorithms.base import (
     OffPolicyConfig,
     clip_grad_per_member,
     finite_members,
-    soft_update,
 )
 from algorithms.batches import EpisodeBatch
+from algorithms.optim import PopulationAdam, flatten_
 from algorithms.replay import PopulationReplay
 
 DRAW_BLOCK = 128
@@ -69,11 +69,11 @@ class OffPolicyAgent:
     critic: torch.nn.Module
     critic_target: torch.nn.Module
     critic_params: list[torch.Tensor]
-    critic_opt: torch.optim.Optimizer
+    critic_opt: PopulationAdam
     actor: torch.nn.Module | None
     actor_target: torch.nn.Module | None
     actor_params: list[torch.Tensor]
-    actor_opt: torch.optim.Optimizer | None
+    actor_opt: PopulationAdam | None
 
     def __init__(
         self,
@@ -121,9 +121,9 @@ class OffPolicyAgent:
         self.actor = self.actor_target = self.actor_opt = None
         self.actor_params = []
         self._networks: dict[str, torch.nn.Module] = {}
-        self._optimisers: dict[str, torch.optim.Optimizer] = {}
-        self._online: list[torch.Tensor] = []
-        self._targets: list[torch.Tensor] = []
+        self._optimisers: dict[str, PopulationAdam] = {}
+        self._online: list[torch.Tensor] = []  # each network's flat parameter storage
+        self._targets: list[torch.Tensor] = []  # and its target's
         self.build()
         if not self._networks:
             raise TypeError(f"{type(self).__name__}.build() must call init_networks(...)")
@@ -152,10 +152,11 @@ class OffPolicyAgent:
 
     # ---------------------------------------------------------------- shared
     def init_networks(self, critic: torch.nn.Module, actor: torch.nn.Module | None = None) -> None:
-        """Adopt the online networks: a frozen target copy and an Adam optimiser for each
-        (``lr_critic`` / ``lr_actor``). Adam is ``foreach``, not ``fused``: CPU fused Adam
-        rounds a tensor's vectorised body and its scalar tail differently, so a member's
-        update would depend on the population size (a last-layer bias has S*K elements)."""
+        """Adopt the online networks: each moves into one flat parameter storage and gets a
+        frozen target copy and an Adam optimiser (``lr_critic`` / ``lr_actor``) over that
+        storage (:mod:`algorithms.optim`: torch's foreach Adam arithmetic, not its fused
+        kernel, which rounds a tensor's vectorised body and its scalar tail differently, so
+        a member's update would depend on the population size)."""
         self.critic = critic
         self.critic_target, self.critic_params, self.critic_opt = self._adopt(
             "critic", critic, self.cfg.lr_critic
@@ -173,37 +174,40 @@ class OffPolicyAgent:
 
     def _adopt(
         self, name: str, module: torch.nn.Module, lr: float
-    ) -> tuple[torch.nn.Module, list[torch.Tensor], torch.optim.Optimizer]:
+    ) -> tuple[torch.nn.Module, list[torch.Tensor], PopulationAdam]:
+        flat = flatten_(module)
         target = copy.deepcopy(module).requires_grad_(False)
+        target_flat = flatten_(target)
         params = list(module.parameters())
-        optimiser = torch.optim.Adam(params, lr=lr, foreach=True)
+        optimiser = PopulationAdam(params, flat, lr)
         self._networks[name] = module
         self._optimisers[name] = optimiser
-        self._online += params
-        self._targets += list(target.parameters())
+        self._online.append(flat)
+        self._targets.append(target_flat)
         return target, params, optimiser
 
     def networks(self) -> dict[str, torch.nn.Module]:
         """The modules saved by ``state_dict`` (online and target networks)."""
         return dict(self._networks)
 
-    def optimisers(self) -> dict[str, torch.optim.Optimizer]:
+    def optimisers(self) -> dict[str, PopulationAdam]:
         return dict(self._optimisers)
 
     def gradient_step(
-        self, loss: torch.Tensor, params: list[torch.Tensor], optimiser: torch.optim.Optimizer
+        self, loss: torch.Tensor, params: list[torch.Tensor], optimiser: PopulationAdam
     ) -> None:
         """One step on ``params`` for every member: gradients of the summed member losses
         (float [S]; members are independent, so the sum gives each its own gradient) w.r.t.
         these parameters only, no gradients computed and thrown away; clipped per member."""
-        grads = torch.autograd.grad(loss.sum(), params)
-        for param, grad in zip(params, grads, strict=True):
-            param.grad = grad
-        clip_grad_per_member(params, self.cfg.grad_clip)
+        optimiser.load_grads(torch.autograd.grad(loss.sum(), params))
+        clip_grad_per_member(optimiser.grad_views, self.cfg.grad_clip)
         optimiser.step()
 
     def update_targets(self) -> None:
-        soft_update(self._targets, self._online, self.cfg.tau)
+        """Polyak averaging of every target network, one ``lerp_`` per network storage:
+        ``target <- target + tau (online - target)``."""
+        with torch.no_grad():
+            torch._foreach_lerp_(self._targets, self._online, self.cfg.tau)
 
     def train_step(self, b: TrainBatch) -> dict[str, torch.Tensor]:
         """One gradient step for all members: critic, then actor (on the updated critic),

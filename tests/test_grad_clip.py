@@ -19,13 +19,19 @@ def _grads(members: int, scales: list[float], seed: int = 0) -> list[torch.Tenso
     return out
 
 
-def _params(grads: list[torch.Tensor]) -> list[torch.Tensor]:
-    params = []
-    for grad in grads:
-        p = torch.zeros_like(grad, requires_grad=True)
-        p.grad = grad.clone()
-        params.append(p)
-    return params
+class _Param:
+    """A parameter's gradient, as the clip sees it (it scales gradient tensors in place)."""
+
+    def __init__(self, grad: torch.Tensor) -> None:
+        self.grad = grad.clone()
+
+
+def _params(grads: list[torch.Tensor]) -> list[_Param]:
+    return [_Param(g) for g in grads]
+
+
+def _clip(params: list[_Param], max_norm: float) -> torch.Tensor:
+    return clip_grad_per_member([p.grad for p in params], max_norm)
 
 
 def _norm(grads: list[torch.Tensor], member: int) -> float:
@@ -36,7 +42,7 @@ def test_each_member_is_clipped_by_its_own_norm() -> None:
     scales = [1e-3, 1.0, 50.0]
     grads = _grads(3, scales)
     params = _params(grads)
-    norms = clip_grad_per_member(params, max_norm=1.0)
+    norms = _clip(params, max_norm=1.0)
     clipped = [p.grad for p in params]
     for s in range(3):
         before = _norm(grads, s)
@@ -55,8 +61,8 @@ def test_a_large_member_does_not_shrink_the_others() -> None:
     small = _grads(2, [0.01, 0.01])
     mixed = _grads(2, [0.01, 1e6])
     a, b = _params(small), _params(mixed)
-    clip_grad_per_member(a, 1.0)
-    clip_grad_per_member(b, 1.0)
+    _clip(a, 1.0)
+    _clip(b, 1.0)
     for pa, pb in zip(a, b, strict=True):
         assert torch.equal(pa.grad[0], pb.grad[0])
 
@@ -64,10 +70,10 @@ def test_a_large_member_does_not_shrink_the_others() -> None:
 def test_member_result_is_bitwise_independent_of_population() -> None:
     scales = [0.5, 3.0, 7.0, 0.02]
     pop = _params(_grads(4, scales, seed=3))
-    norms = clip_grad_per_member(pop, 1.0)
+    norms = _clip(pop, 1.0)
     for s in range(4):
         alone = _params([g[s : s + 1].clone() for g in _grads(4, scales, seed=3)])
-        norm_alone = clip_grad_per_member(alone, 1.0)
+        norm_alone = _clip(alone, 1.0)
         assert torch.equal(norms[s : s + 1], norm_alone)
         for p_pop, p_alone in zip(pop, alone, strict=True):
             assert torch.equal(p_pop.grad[s], p_alone.grad[0])

@@ -1,0 +1,110 @@
+"""Adam over one flat buffer per network (docs/architecture.md section 9).
+
+A network's parameters are views into one contiguous float32 storage (:func:`flatten_`), so
+an optimiser step is a handful of elementwise kernels over that storage instead of a handful
+per parameter tensor, and a target network's Polyak update is one ``lerp_``. The arithmetic
+is ``torch.optim.Adam(foreach=True)``'s, operation for operation (moments by ``lerp_`` /
+``mul_`` / ``addcmul_``, the bias corrections as Python floats, the update by one
+``addcdiv_``), so numbers are bitwise those of ``torch.optim.Adam``: every operation is
+elementwise, and members (the leading dimension of every parameter) never mix.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import torch
+from torch import nn
+
+
+def flatten_(module: nn.Module) -> torch.Tensor:
+    """Move every parameter of ``module`` into one flat float32 storage, in
+    ``module.parameters()`` order, each parameter becoming a view of it; returns the storage.
+    Values, shapes, names and ``requires_grad`` are kept."""
+    params = list(module.named_parameters())
+    total = sum(p.numel() for _, p in params)
+    flat = torch.empty(total, dtype=torch.float32, device=params[0][1].device if params else None)
+    offset = 0
+    for name, p in params:
+        n = p.numel()
+        view = flat[offset : offset + n].view_as(p)
+        view.copy_(p.detach())
+        owner = module.get_submodule(name.rpartition(".")[0]) if "." in name else module
+        setattr(owner, name.rpartition(".")[2], nn.Parameter(view, requires_grad=p.requires_grad))
+        offset += n
+    return flat
+
+
+class PopulationAdam:
+    """Adam (Kingma & Ba 2015; PyTorch's defaults: betas (0.9, 0.999), eps 1e-8) on the flat
+    storage of one network whose parameters are views of it (:func:`flatten_`).
+
+    Per step: :meth:`load_grads` copies the gradients into one flat buffer (``grad_views`` are
+    that buffer in the parameters' shapes, e.g. for per-member clipping), then :meth:`step`
+    updates the storage in place. Every buffer is allocated once."""
+
+    def __init__(
+        self,
+        params: Sequence[torch.Tensor],
+        flat: torch.Tensor,
+        lr: float,
+        betas: tuple[float, float] = (0.9, 0.999),
+        eps: float = 1e-8,
+    ) -> None:
+        if sum(p.numel() for p in params) != flat.numel():
+            raise ValueError("params must be exactly the views of flat (see flatten_)")
+        self.params, self.flat = list(params), flat
+        self.lr, self.betas, self.eps = float(lr), betas, float(eps)
+        self.steps = 0
+        self.grad = torch.zeros_like(flat)
+        self.exp_avg = torch.zeros_like(flat)
+        self.exp_avg_sq = torch.zeros_like(flat)
+        self._denom = torch.zeros_like(flat)
+        self.grad_views: list[torch.Tensor] = []
+        offset = 0
+        for p in self.params:
+            self.grad_views.append(self.grad[offset : offset + p.numel()].view_as(p))
+            offset += p.numel()
+
+    def load_grads(self, grads: Sequence[torch.Tensor]) -> None:
+        """Copy ``grads`` (one per parameter, same shapes) into the flat gradient buffer."""
+        torch.cat([g.reshape(-1) for g in grads], out=self.grad)
+
+    def step(self) -> None:
+        """One Adam step from the loaded (and possibly clipped) gradients."""
+        beta1, beta2 = self.betas
+        self.steps += 1
+        step = float(self.steps)
+        self.exp_avg.lerp_(self.grad, 1 - beta1)
+        self.exp_avg_sq.mul_(beta2)
+        self.exp_avg_sq.addcmul_(self.grad, self.grad, value=1 - beta2)
+        bias_correction1 = 1 - beta1**step
+        bias_correction2 = 1 - beta2**step
+        step_size = (self.lr / bias_correction1) * -1
+        torch.sqrt(self.exp_avg_sq, out=self._denom)
+        self._denom.div_(bias_correction2**0.5)
+        self._denom.add_(self.eps)
+        with torch.no_grad():
+            self.flat.addcdiv_(self.exp_avg, self._denom, value=step_size)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "steps": self.steps,
+            "exp_avg": self.exp_avg.clone(),
+            "exp_avg_sq": self.exp_avg_sq.clone(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        for key in ("exp_avg", "exp_avg_sq"):
+            value = state[key]
+            if value.shape != self.flat.shape:
+                raise ValueError(
+                    f"optimiser state {key}: shape {tuple(value.shape)} does not match this "
+                    f"network's {tuple(self.flat.shape)}"
+                )
+            getattr(self, key).copy_(value)
+        self.steps = int(state["steps"])
+        if not math.isfinite(self.steps) or self.steps < 0:
+            raise ValueError(f"optimiser state steps must be >= 0, got {self.steps}")

@@ -9,11 +9,12 @@ member-major (copy ``s * C + c`` is copy ``c`` of member ``s``), so reshaping a 
 
 - :class:`SingleAgentEnvs`: a registered single-agent env's native vector env (one slot per
   copy).
-- :class:`MultiAgentEnvs`: the PettingZoo ``multi_uav_nav_v0`` presented as a batched env:
-  each UAV is a slot, so a parameter-shared population flies every UAV of its copies with one
-  network (independent learners; each UAV's trajectory is stored as its own episode, and HER
-  relabels a UAV's goal with positions that UAV reached). UAVs that finished (goal or crash)
-  are not stepped; their slots report nothing until every UAV of the copy is done.
+- :class:`MultiAgentEnvs`: ``multi_uav_nav_v0`` presented as a batched env through its native
+  vector env (``envs.multi_uav_vector``): each UAV is a slot, so a parameter-shared
+  population flies every UAV of its copies with one network (independent learners; each
+  UAV's trajectory is stored as its own episode, and HER relabels a UAV's goal with positions
+  that UAV reached). UAVs that finished (goal or crash) are not stepped; their slots report
+  nothing (reward 0, flags False, their last observation) until every UAV of the copy is done.
 
 ``step`` takes the hybrid action in the env's units, ``(k int64 [B], (x_turn [B, 1],
 x_forward [B, 1]))``, and returns ``(obs, reward, terminated, truncated, info)`` with arrays
@@ -101,83 +102,40 @@ class SingleAgentEnvs:
 
 
 class MultiAgentEnvs:
-    """``copies`` PettingZoo ``multi_uav_nav_v0`` envs, every UAV a slot."""
+    """``copies`` copies of ``multi_uav_nav_v0``, every UAV a slot: a thin adapter over the
+    native vector env :class:`envs.multi_uav_vector.MultiUAVNavVectorEnv` (copy ``i`` is the
+    PettingZoo env seeded ``seeds[i]``, bit for bit). ``task`` holds every slot's UAV state
+    (copy ``c``'s UAVs are rows ``c * agents ... c * agents + agents - 1``)."""
 
     def __init__(self, copies: int, env_options: dict[str, Any]) -> None:
-        from envs.multi_uav_nav_v0 import parallel_env
+        from envs.multi_uav_vector import MultiUAVNavVectorEnv
 
         self.copies = copies
-        self.envs = [parallel_env(**env_options) for _ in range(copies)]
-        first = self.envs[0]
-        self.names = list(first.possible_agents)
-        self.slot = {name: j for j, name in enumerate(self.names)}
-        self.agents = len(self.names)
-        self.horizon = int(first.max_cycles)
-        space = first.observation_space(self.names[0])
-        self.actions = HybridActionSpec(first.action_space(self.names[0]))
-        b = copies * self.agents
-        self._obs = {
-            key: np.zeros((copies, self.agents, *space[key].shape), dtype=np.float32)
-            for key in ("observation", "achieved_goal", "desired_goal")
-        }
-        self._b = b
-
-    def _flat(self) -> Obs:
-        return {key: value.reshape(self._b, *value.shape[2:]) for key, value in self._obs.items()}
+        self.vec = MultiUAVNavVectorEnv(copies, **env_options)
+        self.task = self.vec.task
+        self.config = self.vec.config
+        self.names = list(self.vec.possible_agents)
+        self.agents = self.vec.n_agents
+        self.horizon = self.vec.max_cycles
+        self.actions = HybridActionSpec(self.vec.single_action_space)
 
     def reset(self, seeds: Sequence[int]) -> Obs:
-        for i, (env, seed) in enumerate(zip(self.envs, seeds, strict=True)):
-            obs, _ = env.reset(seed=int(seed))
-            for name, value in obs.items():
-                for key, array in self._obs.items():
-                    array[i, self.slot[name]] = value[key]
-        return self._flat()
+        obs, _ = self.vec.reset(seed=[int(s) for s in seeds])
+        return obs
 
     def step(self, action: tuple[np.ndarray, tuple[np.ndarray, ...]]) -> Step:
-        k_env, params = action
-        n = self.agents
-        shape = (self.copies, n)
-        reward = np.zeros(shape, dtype=np.float32)
-        terminated = np.zeros(shape, dtype=bool)
-        truncated = np.zeros(shape, dtype=bool)
-        flags = {key: np.zeros(shape, dtype=bool) for key in ("is_success", "crashed", "collided")}
-        for i, env in enumerate(self.envs):
-            if not env.agents:
-                continue
-            acts = {}
-            for name in env.agents:
-                flat = i * n + self.slot[name]
-                acts[name] = (int(k_env[flat]), tuple(q[flat] for q in params))
-            obs, rew, term, trunc, info = env.step(acts)
-            for name, value in obs.items():
-                j = self.slot[name]
-                self._obs["observation"][i, j] = value["observation"]
-                self._obs["achieved_goal"][i, j] = value["achieved_goal"]
-                reward[i, j] = rew[name]
-                terminated[i, j] = term[name]
-                truncated[i, j] = trunc[name]
-                for key, flag in flags.items():
-                    flag[i, j] = info[name][key]
-        info_out = {key: flag.reshape(-1) for key, flag in flags.items()}
-        return (
-            self._flat(),
-            reward.reshape(-1),
-            terminated.reshape(-1),
-            truncated.reshape(-1),
-            info_out,
-        )
+        obs, reward, terminated, truncated, info = self.vec.step(action)
+        # float32 rewards, as this adapter has always returned (the replay buffer's dtype).
+        return obs, reward.astype(np.float32), terminated, truncated, info
 
     def spaces(self) -> tuple[spaces.Space, spaces.Space]:
-        env = self.envs[0]
-        return env.observation_space(self.names[0]), env.action_space(self.names[0])
+        return self.vec.single_observation_space, self.vec.single_action_space
 
     def goal_functions(self) -> GoalFunctions:
-        env = self.envs[0]
-        return GoalFunctions(env.compute_reward, env.compute_terminated)
+        return GoalFunctions(self.vec.compute_reward, self.vec.compute_terminated)
 
     def close(self) -> None:
-        for env in self.envs:
-            env.close()
+        self.vec.close()
 
 
 def make_envs(env_id: str, copies: int, env_options: dict[str, Any]) -> BatchedEnv:

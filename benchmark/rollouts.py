@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from algorithms import seeding
-from benchmark.batched import BatchedEnv, SingleAgentEnvs, make_envs
+from benchmark.batched import BatchedEnv, MultiAgentEnvs, SingleAgentEnvs, make_envs
 from benchmark.episodes import Action, AgentPolicy, Episodes, Observer, play
 from benchmark.jobs import load_policy, slug
 from benchmark.store import atomic_write
@@ -74,10 +74,9 @@ def _greedy_episode(
     agent, config = load_policy(policy_path)
     s = agent.num_members
     env = make_envs(config["env"], s, config["env_options"])
-    if isinstance(env, SingleAgentEnvs):  # copy `member` of one batched task
-        task, first = env.task, member
-    else:  # the multi-UAV env: the UAVs of copy `member` are rows 0..N-1 of its own task
-        task, first = env.envs[member].unwrapped._task, 0
+    # One batched task holds every copy's UAVs: copy `member`'s are rows member*N ... +N-1.
+    assert isinstance(env, SingleAgentEnvs | MultiAgentEnvs)
+    task, first = env.task, member * env.agents
     goals = None if goal is None else np.tile(np.asarray(goal, dtype=np.float64), (s, 1))
     seeds = [seeding.EVAL_SEED] * s
     recorder = _TrajectoryRecorder(task, first, env, member)
@@ -180,7 +179,8 @@ def joint_trajectory(policy_path: Path, member: int = 0) -> dict[str, Any]:
     """One greedy joint episode of a multi-UAV population's member on the first evaluation
     episode: per UAV its goal, outcome and states (``steps`` as in ``greedy_trajectory``)."""
     config, env, ep, recorder = _greedy_episode(policy_path, member, None)
-    first, n = env.envs[member], env.agents
+    assert isinstance(env, MultiAgentEnvs)
+    n = env.agents
     slots = slice(member * n, (member + 1) * n)
     uavs = []
     for j, name in enumerate(env.names):
@@ -195,7 +195,7 @@ def joint_trajectory(policy_path: Path, member: int = 0) -> dict[str, Any]:
                 "length": len(uav_steps) - 1,
             }
         )
-    cfg = first.config
+    cfg = env.config
     return {
         "name": "",
         "env": config["env"],

@@ -17,12 +17,13 @@ from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils import parallel_to_aec
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
-from envs import geometry
 from envs.config import make_config
-from envs.dynamics import step_uav
-from envs.multi_uav import MultiUAVNavConfig, collisions, sample_goals, start_positions
+from envs.multi_uav import MultiUAVNavConfig, MultiUAVTask
 from envs.rendering import HumanWindow, draw_multi_frame
-from envs.task import START_HEADING, GoalEnvMethods, NavTask
+from envs.task import GoalEnvMethods, NavTask
+
+INFO_KEYS = ("is_success", "crashed", "collided")
+"""The info flags of every agent and step."""
 
 
 class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
@@ -90,7 +91,9 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
 
     ## Transition Dynamics
 
-    ``envs.dynamics.step_uav`` over the batch of flying UAVs in one call, ``dt = 1 s``: *turn*
+    ``envs.dynamics.step_uav`` over the batch of flying UAVs in one call
+    (:class:`envs.multi_uav.MultiUAVTask`, the rules this env shares with the vector env
+    ``envs.multi_uav_vector.MultiUAVNavVectorEnv``), ``dt = 1 s``: *turn*
     adds ``param * dt`` to the turn rate (clipped to ±π/2 rad/s) and rotates the heading by
     ``turn rate * dt``; *forward* adds ``param * dt`` to the speed (clipped to [0, 3] m/s) and
     resets the turn rate to 0. Both then move the UAV ``speed * dt`` along its heading.
@@ -161,21 +164,17 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
         self.config: MultiUAVNavConfig = make_config(MultiUAVNavConfig, options)
         cfg = self.config
         self.n = n = int(cfg.n_agents)
-        self.max_cycles = int(cfg.max_cycles)
         self.possible_agents: list[str] = [f"uav_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._index = {name: i for i, name in enumerate(self.possible_agents)}
-        # The batched single-agent task holds the state and the reward rules (one row per UAV).
-        self._task = NavTask(cfg.nav_config(), n)
+        # The multi-UAV task with one copy holds the rules; its NavTask (one row per UAV) the
+        # state and the reward rules of the goal-env methods.
+        self._core = MultiUAVTask(cfg, 1)
+        self._task = self._core.nav
+        self._copy = np.zeros(1, dtype=np.int64)
         # Action parsers for batches of 1 ... N flying agents (the single env's rules).
         self._validators = {m: NavTask(cfg.nav_config(), m) for m in range(1, n + 1)}
-        self.dyn = cfg.dynamics
-        self._starts = start_positions(cfg)
-        self._others = (np.arange(n)[:, None] + np.arange(1, n)[None, :]) % n  # [N, N-1]
-        self._alive = np.zeros(n, dtype=bool)
-        self._success = np.zeros(n, dtype=bool)
-        self._steps = 0
-        obs_space = self._make_observation_space()
+        obs_space = self._core.observation_space
         # One space object per agent: seeding one agent's space does not affect the others.
         self._observation_spaces = {a: copy.deepcopy(obs_space) for a in self.possible_agents}
         self._action_spaces = {
@@ -186,6 +185,20 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
         self._np_random_seed: int | None = None
         self._trails: list[list[np.ndarray]] = [[] for _ in range(n)]
         self._window: HumanWindow | None = None
+
+    @property
+    def max_cycles(self) -> int:
+        """The time limit (steps); starts at the option's value and may be reassigned."""
+        return self._core.max_cycles
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        self._core.max_cycles = int(value)
+
+    @property
+    def _alive(self) -> np.ndarray:
+        """bool [N]: the UAVs still flying."""
+        return self._core.alive[0]
 
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: str) -> spaces.Dict:
@@ -198,22 +211,6 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
         if agent not in self._index:
             raise KeyError(f"unknown agent {agent!r}; agents are {self.possible_agents}")
         return agent
-
-    def _make_observation_space(self) -> spaces.Dict:
-        own = self._task.observation_space
-        own_box = own["observation"]
-        pb = np.float32(2.0) * own_box.high[0]  # |x_j - x_i| / h <= 2 (h + v dt) / h
-        other_low = np.array([-pb, -pb, -2.0, -2.0, 0.0], dtype=np.float32)
-        other_high = np.array([pb, pb, 2.0, 2.0, 1.0], dtype=np.float32)
-        low = np.concatenate([own_box.low, np.tile(other_low, self.n - 1)]).astype(np.float32)
-        high = np.concatenate([own_box.high, np.tile(other_high, self.n - 1)]).astype(np.float32)
-        return spaces.Dict(
-            {
-                "observation": spaces.Box(low, high, dtype=np.float32),
-                "achieved_goal": copy.deepcopy(own["achieved_goal"]),
-                "desired_goal": copy.deepcopy(own["desired_goal"]),
-            }
-        )
 
     def _make_state_space(self) -> spaces.Box:
         own_box = self._task.observation_space["observation"]
@@ -248,17 +245,9 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
         ``options`` is accepted for API compatibility and unused."""
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
-        t = self._task
-        t.goal[:] = sample_goals(self.config, self._starts, self.np_random)
-        t.pos[:] = self._starts
-        t.heading[:] = START_HEADING
-        t.speed[:] = 0.0
-        t.turn_rate[:] = 0.0
-        self._alive[:] = True
-        self._success[:] = False
-        self._steps = 0
+        self._core.reset(self._copy, [self.np_random])
         self.agents = self.possible_agents[:]
-        self._trails = [[p.copy()] for p in t.pos]
+        self._trails = [[p.copy()] for p in self._task.pos]
         if self.render_mode == "human":
             self.render()
         obs = self._observe()
@@ -279,51 +268,25 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
                 "never called); call reset()"
             )
         live = np.flatnonzero(self._alive)  # same order as self.agents
-        k, param = self._parse_actions(actions)
-        t, cfg = self._task, self.config
-        old = t.pos[live]
-        pos, heading, speed, turn_rate = step_uav(
-            old, t.heading[live], t.speed[live], t.turn_rate[live], k, param, self.dyn
-        )
-        t.pos[live] = pos
-        t.heading[live] = heading
-        t.speed[live] = speed
-        t.turn_rate[live] = turn_rate
-        collided = collisions(old, pos, cfg.collision_distance)
-        crashed = geometry.outside_field(pos, cfg.field_half_size) | collided
-        info = {"crashed": crashed}
-        achieved, desired = t.achieved_goal()[live], t.desired_goal()[live]
-        # The same functions HER calls: step() and relabelling can never disagree.
-        reward = self.compute_reward(achieved, desired, info)
-        terminated = self.compute_terminated(achieved, desired, info)
-        truncated = self.compute_truncated(achieved, desired, info)
-        success = terminated & ~crashed
-        self._steps += 1
-        if self._steps >= self.max_cycles:
-            truncated = np.ones_like(truncated)
-        self._alive[live] = ~(terminated | truncated)
-        self._success[live] = success
+        k_live, param_live = self._parse_actions(actions)
+        k = np.zeros(self.n, dtype=np.int64)
+        param = np.zeros(self.n)
+        k[live], param[live] = k_live, param_live
+        reward, terminated, truncated, info = self._core.step(k, param)
         self.agents = [self.possible_agents[i] for i in np.flatnonzero(self._alive)]
         if self.render_mode is not None:
             for i in live.tolist():
-                self._trails[i].append(t.pos[i].copy())
+                self._trails[i].append(self._task.pos[i].copy())
         if self.render_mode == "human":
             self.render()
         obs = self._observe()
-        names = [self.possible_agents[i] for i in live.tolist()]
+        rows = [(self.possible_agents[i], i) for i in live.tolist()]
         return (
-            {a: obs[i] for a, i in zip(names, live.tolist(), strict=True)},
-            {a: float(reward[j]) for j, a in enumerate(names)},
-            {a: bool(terminated[j]) for j, a in enumerate(names)},
-            {a: bool(truncated[j]) for j, a in enumerate(names)},
-            {
-                a: {
-                    "is_success": bool(success[j]),
-                    "crashed": bool(crashed[j]),
-                    "collided": bool(collided[j]),
-                }
-                for j, a in enumerate(names)
-            },
+            {a: obs[i] for a, i in rows},
+            {a: float(reward[i]) for a, i in rows},
+            {a: bool(terminated[i]) for a, i in rows},
+            {a: bool(truncated[i]) for a, i in rows},
+            {a: {key: bool(info[key][i]) for key in INFO_KEYS} for a, i in rows},
         )
 
     def _parse_actions(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -383,26 +346,8 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
 
     def _observe(self) -> list[dict[str, np.ndarray]]:
         """Per-agent Dict observations (list indexed like ``possible_agents``)."""
-        t, h = self._task, self.config.field_half_size
-        own = t.observe()
-        observation = own["observation"]
-        if self.n > 1:
-            vel = t.speed[:, None] * np.stack([np.cos(t.heading), np.sin(t.heading)], axis=1)
-            o = self._others
-            rel_pos = (t.pos[o] - t.pos[:, None, :]) / h  # [N, N-1, 2]
-            rel_vel = (vel[o] - vel[:, None, :]) / self.dyn.max_speed
-            active = self._alive[o][..., None]  # [N, N-1, 1]
-            feats = np.concatenate([rel_pos, rel_vel, np.ones_like(rel_pos[..., :1])], axis=-1)
-            feats = np.where(active, feats, 0.0).reshape(self.n, -1)
-            observation = np.concatenate([observation, feats.astype(np.float32)], axis=1)
-        return [
-            {
-                "observation": observation[i],
-                "achieved_goal": own["achieved_goal"][i],
-                "desired_goal": own["desired_goal"][i],
-            }
-            for i in range(self.n)
-        ]
+        obs = self._core.observe()
+        return [{key: value[i] for key, value in obs.items()} for i in range(self.n)]
 
     def state(self) -> np.ndarray:
         """float32 [9 N]: the global state (see class docstring, Observation Space)."""
@@ -439,7 +384,7 @@ class MultiUAVNavEnv(GoalEnvMethods, ParallelEnv):
             t.heading,
             self._trails,
             self._alive,
-            self._success,
+            self._core.success[0],
         )
 
     def close(self) -> None:

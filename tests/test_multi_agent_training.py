@@ -32,13 +32,59 @@ def _random_episodes(copies: int, seed: int = 0):
     return runner, play(runner, policy, seeds, record_members=1)
 
 
+def test_the_batched_env_is_the_pettingzoo_copies() -> None:
+    """``MultiAgentEnvs`` (over the native vector env) reports, slot by slot, what copies of
+    the PettingZoo env report: float32 rewards, outcome flags, and for a UAV that finished
+    zeros and its last observation; ``task`` rows ``c * N + j`` are copy ``c``'s UAV ``j``."""
+    from envs.multi_uav_nav_v0 import parallel_env
+
+    copies, seeds = 4, [5, 9, 5, 11]
+    runner = MultiAgentEnvs(copies, OPTIONS)
+    n = runner.agents
+    singles = [parallel_env(**OPTIONS) for _ in range(copies)]
+    assert runner.names == singles[0].possible_agents and runner.horizon == 100
+    assert runner.spaces() == (
+        singles[0].observation_space("uav_0"),
+        singles[0].action_space("uav_0"),
+    )
+    obs = runner.reset(seeds)
+    last = [e.reset(seed=s)[0] for e, s in zip(singles, seeds, strict=True)]
+    rng = np.random.default_rng(0)
+    for _ in range(runner.horizon):
+        k = rng.integers(0, 2, size=copies * n)
+        x = rng.uniform(-1.0, 1.0, size=(copies * n, runner.actions.num_params))
+        action = runner.actions.to_env(k, x)
+        obs, reward, terminated, truncated, info = runner.step(action)
+        assert reward.dtype == np.float32
+        for c, e in enumerate(singles):
+            acts = {}
+            for a in e.agents:
+                s = c * n + runner.names.index(a)
+                acts[a] = (int(action[0][s]), tuple(p[s] for p in action[1]))
+            out = e.step(acts) if acts else ({}, {}, {}, {}, {})
+            last[c].update(out[0])
+            for j, a in enumerate(runner.names):
+                s = c * n + j
+                for key, value in last[c][a].items():
+                    assert np.array_equal(obs[key][s], value)
+                want = (out[1].get(a, 0.0), out[2].get(a, False), out[3].get(a, False))
+                assert (reward[s], terminated[s], truncated[s]) == want
+                flags = out[4].get(a, dict.fromkeys(info, False))
+                assert {key: bool(v[s]) for key, v in info.items()} == flags
+            assert np.array_equal(runner.task.pos[c * n : (c + 1) * n], e._task.pos)
+    assert not any(e.agents for e in singles)
+    goal_fns = runner.goal_functions()
+    assert goal_fns.compute_reward(np.zeros(2), np.zeros(2), {"crashed": False}) == 0.0
+    runner.close()
+
+
 def test_per_uav_outcomes_add_up_to_the_team_metrics() -> None:
     runner, ep = _random_episodes(copies=30)
     n = runner.agents
     collided = ep.flags["collided"].reshape(30, n)
     success = ep.success.reshape(30, n)
     assert collided.any(), "the close start should produce collisions"
-    crash = runner.envs[0].config.crash_reward
+    crash = runner.config.crash_reward
     for c in range(30):
         for j in range(n):
             length, ret = int(ep.length[c * n + j]), float(ep.returns[c * n + j])
@@ -69,7 +115,7 @@ def test_her_keeps_collision_terminations() -> None:
         obs_space["observation"].shape[0],
         obs_space["desired_goal"].shape[0],
         runner.actions.num_params,
-        HERConfig("future", 4),
+        HERConfig("future", 4, "store"),  # stored relabelled copies, to inspect them
         fns.compute_reward,
         fns.compute_terminated,
     )
@@ -78,7 +124,7 @@ def test_her_keeps_collision_terminations() -> None:
     crashed = replay.crashed[0, :n]
     relabelled = replay.relabelled[0, :n]
     assert (crashed & relabelled).any()
-    crash = runner.envs[0].config.crash_reward
+    crash = runner.config.crash_reward
     assert replay.terminated[0, :n][crashed].all()
     assert (replay.reward[0, :n][crashed] == crash).all()
     # relabelled rewards and terminations are what the env's functions say

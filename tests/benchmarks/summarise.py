@@ -8,6 +8,9 @@ replay table, group ``update`` (seeds, algo) an update table, and the other benc
 ``extra_info["seeds"]`` (training episodes) the training table; every table prints the cost
 per seed and its ratio to the population of 1 of the same kind, and the update and training
 tables compare with the 150 ms reference per training episode (docs/architecture.md section 9).
+The multi-UAV section (``extra_info["uav_steps_per_call"]``, and ``population`` with
+``n_agents`` for training) prints the vector env's UAV-steps per second against the
+PettingZoo env's and the multi-UAV training episode per seed, all from the same run.
 
     python tests/benchmarks/summarise.py .benchmarks/latest.json
 """
@@ -29,6 +32,7 @@ def summarise(path: Path) -> str:
         median = bench["stats"]["median"]
         rows.append((bench["group"] or "", bench["name"], per_call, median, per_call / median))
     extra = _training_rows(data) + _replay_rows(data) + _update_rows(data)
+    extra += _multi_uav_rows(data)
     if not rows and not extra:
         return "no benchmark with extra_info['env_steps_per_call'] or ['seeds'] in " + str(path)
     if not rows:
@@ -158,6 +162,64 @@ def _update_rows(data: dict) -> list[str]:
             f"| `{algo}` | {seeds} | {median * 1e3:,.2f} ms | {per_seed * 1e3:,.2f} ms | {ratio} "
             f"| {episode_ms:,.1f} ms | {REFERENCE_MS / episode_ms:.2f} |"
         )
+    return lines
+
+
+MULTI_UAV_TRAIN_GROUP = "train-episode multi-UAV HER-PDQN"
+SINGLE_TRAIN_GROUP = "train-episode HER-PDQN"
+
+
+def _multi_uav_rows(data: dict) -> list[str]:
+    """Multi-UAV env step per UAV-step, the vector env against the PettingZoo env of the same
+    group (``extra_info["uav_steps_per_call"]``), and the multi-UAV training episode per seed
+    (``population``, ``n_agents``), next to the single-agent HER-PDQN episode per seed of the
+    same population when it ran too (tests/benchmarks/test_multi_uav_speed.py)."""
+    steps, train = [], []
+    single_train: dict[int, float] = {}
+    for bench in data["benchmarks"]:
+        info, median = bench.get("extra_info", {}), bench["stats"]["median"]
+        if info.get("uav_steps_per_call"):
+            steps.append((bench["group"] or "", bench["name"], info["uav_steps_per_call"], median))
+        elif bench["group"] == MULTI_UAV_TRAIN_GROUP and info.get("population"):
+            train.append((bench["name"], info["population"], info.get("n_agents"), median))
+        elif bench["group"] == SINGLE_TRAIN_GROUP and info.get("seeds"):
+            single_train[info["seeds"]] = median / info["seeds"]
+    lines: list[str] = []
+    if steps:
+        base = {g: per / med for g, name, per, med in steps if "single" in name}
+        lines += [
+            "",
+            "Multi-UAV env step (medians; per UAV-step; ratios against the PettingZoo env of "
+            "the same group and run)",
+            "",
+            "| benchmark | UAV-steps per call | median per call | UAV-steps/s "
+            "| vs PettingZoo env |",
+            "| --- | ---: | ---: | ---: | ---: |",
+        ]
+        for group, name, per, median in steps:
+            ref = base.get(group)
+            ratio = f"{per / median / ref:.1f}x" if ref else "-"
+            lines.append(
+                f"| `{name}` | {per:,.1f} | {median * 1e6:,.0f} µs | {per / median:,.0f} "
+                f"| {ratio} |"
+            )
+    if train:
+        lines += [
+            "",
+            "Multi-UAV training episode (medians; per seed = median / population; single-agent "
+            "= the UAVNav-v0 HER-PDQN episode per seed of the same population and run)",
+            "",
+            "| benchmark | UAVs | population | median per episode | per seed | vs single-agent |",
+            "| --- | ---: | ---: | ---: | ---: | ---: |",
+        ]
+        for name, population, n_agents, median in train:
+            per_seed = median / population
+            ref = single_train.get(population)
+            ratio = f"{per_seed / ref:.2f}x" if ref else "-"
+            lines.append(
+                f"| `{name}` | {n_agents} | {population} | {median * 1e3:,.0f} ms "
+                f"| {per_seed * 1e3:,.1f} ms | {ratio} |"
+            )
     return lines
 
 

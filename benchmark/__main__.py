@@ -7,6 +7,8 @@
     python -m benchmark report                   # final success per experiment, env, run
     python -m benchmark rollouts                 # references + trajectories for the figures
     python -m benchmark references               # scripted / random first episodes per env
+    python -m benchmark check pkg.module:MyAlgo  # the algorithm contract on any class
+    python -m benchmark diagnose --env ...       # what a run explores (docs/envs.md)
     python -m benchmark train --algo pdqn --her future:4 --seeds 0-9 --episodes 200
 
 ``train`` trains one configuration in memory and prints a per-seed table (nothing written).
@@ -211,7 +213,6 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
 def cmd_diagnose(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from benchmark.config import parse_overrides
     from benchmark.diagnostics import diagnose, write_diagnosis
 
     if args.env not in envs.ENV_IDS:
@@ -240,6 +241,14 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     for path in write_diagnosis(Path(args.results), args.env, label.strip(), diag, settings):
         print(f"wrote {path}")
     return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from benchmark.checker import check_algorithm
+
+    report = check_algorithm(args.algo, parse_overrides(args.set), args.only or None)
+    print(report.text())
+    return 0 if report.passed else 1
 
 
 def cmd_references(args: argparse.Namespace) -> int:
@@ -324,6 +333,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     ro.add_argument("--results", default="results", type=_results_root)
     ro.add_argument("--eval-goals", type=_positive_int, default=100)
+    ck = sub.add_parser(
+        "check", help="run the algorithm contract on a class (docs/adding_an_algorithm.md)"
+    )
+    ck.add_argument("algo", help="registry name or package.module:Class")
+    ck.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ck.add_argument("--only", action="append", metavar="CHECK", help="run only this check")
     dg = sub.add_parser(
         "diagnose", help="train once and record exploration, goals and value scale (docs/envs.md)"
     )
@@ -395,6 +410,7 @@ def main(argv: list[str] | None = None) -> int:
         "rollouts": cmd_rollouts,
         "references": cmd_references,
         "diagnose": cmd_diagnose,
+        "check": cmd_check,
         "regression": cmd_regression,
         "calibrate": cmd_calibrate,
     }

@@ -3,6 +3,15 @@
 One ``torch.baddbmm`` per layer evaluates all members at once; member ``s`` is initialised from
 its own ``torch.Generator`` (:func:`algorithms.seeding.torch_generators`), so its weights do not
 depend on which population it is part of.
+
+**Widths are safe.** ``torch.bmm`` with an operand of width 1 (a layer with one input or one
+output) takes a matrix-vector path for a population of one and a batched-matrix path
+otherwise, which round differently, so a member's numbers would depend on its population.
+:class:`PopulationLinear` therefore never multiplies a width-1 operand: a width-1 input or
+output is padded to width 2 with a zero column that carries no gradient and is never read.
+The first layer of :class:`PopulationMLP` takes its several inputs (state, goal, action
+parameters) concatenated, so no input block is ever multiplied on its own. Any network built
+from these blocks keeps bitwise member independence, whatever its widths.
 """
 
 from __future__ import annotations
@@ -14,11 +23,17 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+MIN_WIDTH = 2
+"""Operands narrower than this are padded (see the module docstring)."""
+
 
 class PopulationLinear(nn.Module):
     """``y[s] = x[s] @ W[s] + b[s]`` for every member ``s``; ``x`` float32 [S, N, in].
 
-    Initialised like ``torch.nn.Linear`` (uniform in +-1/sqrt(fan_in)), member by member.
+    Initialised like ``torch.nn.Linear`` (uniform in +-1/sqrt(fan_in)), member by member:
+    with ``blocks`` (input widths summing to ``in_features``), the first block's weight, the
+    bias, then the other blocks' weights in order (the draws of a first layer that once took
+    its inputs as separate blocks, so initial weights did not change when they were joined).
     """
 
     def __init__(
@@ -28,30 +43,49 @@ class PopulationLinear(nn.Module):
         generators: Sequence[torch.Generator],
         bias: bool = True,
         fan_in: int | None = None,
+        blocks: Sequence[int] | None = None,
     ) -> None:
         super().__init__()
         s = len(generators)
+        blocks = list(blocks) if blocks is not None else [in_features]
+        if sum(blocks) != in_features or min(blocks) < 1:
+            raise ValueError(f"blocks {blocks} must be positive widths summing to {in_features}")
+        self.in_features, self.out_features = in_features, out_features
+        self._in = max(in_features, MIN_WIDTH)
+        self._out = max(out_features, MIN_WIDTH)
         bound = 1.0 / math.sqrt(fan_in or in_features)
-        weight = torch.empty(s, in_features, out_features)
-        bias_t = torch.empty(s, 1, out_features) if bias else None
+        weight = torch.zeros(s, self._in, self._out)
+        bias_t = torch.zeros(s, 1, self._out) if bias else None
         for i, g in enumerate(generators):
-            weight[i].uniform_(-bound, bound, generator=g)
-            if bias_t is not None:
-                bias_t[i].uniform_(-bound, bound, generator=g)
+            row = 0
+            for j, width in enumerate(blocks):
+                block = torch.empty(width, out_features)
+                block.uniform_(-bound, bound, generator=g)
+                weight[i, row : row + width, :out_features] = block
+                row += width
+                if j == 0 and bias_t is not None:
+                    bias = torch.empty(1, out_features)
+                    bias.uniform_(-bound, bound, generator=g)
+                    bias_t[i, :, :out_features] = bias
         self.weight = nn.Parameter(weight)
         self.bias = nn.Parameter(bias_t) if bias_t is not None else None
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if self.bias is None:
-            return torch.bmm(x, self.weight)
-        return torch.baddbmm(self.bias, x, self.weight)
+        if self._in != self.in_features:  # a width-1 input: a zero column beside it
+            x = torch.cat([x, torch.zeros_like(x)], dim=-1)
+        y = (
+            torch.bmm(x, self.weight)
+            if self.bias is None
+            else torch.baddbmm(self.bias, x, self.weight)
+        )
+        return y if self._out == self.out_features else y[..., : self.out_features]
 
 
 class PopulationMLP(nn.Module):
     """An MLP with ReLU hidden layers for all members at once.
 
-    The first layer takes several inputs (e.g. state and action parameters) through separate
-    weight blocks summed together, so no input concatenation is needed in the hot path.
+    The first layer takes several inputs (e.g. state, goal and action parameters),
+    concatenated on their last dimension, as one layer over all of them.
     """
 
     def __init__(
@@ -63,26 +97,22 @@ class PopulationMLP(nn.Module):
         output_scale: float | None = None,
     ) -> None:
         super().__init__()
-        h0 = hidden[0] if hidden else output_size
-        fan_in = sum(input_sizes)  # initialised as one layer over the concatenated inputs
-        self.inputs = nn.ModuleList(
-            PopulationLinear(n, h0, generators, bias=(j == 0), fan_in=fan_in)
-            for j, n in enumerate(input_sizes)
-        )
-        sizes = [h0, *hidden[1:], output_size] if hidden else []
+        self.input_sizes = list(input_sizes)
+        sizes = [sum(input_sizes), *hidden, output_size]
         self.layers = nn.ModuleList(
-            PopulationLinear(a, b, generators) for a, b in itertools.pairwise(sizes)
+            PopulationLinear(a, b, generators, blocks=self.input_sizes if j == 0 else None)
+            for j, (a, b) in enumerate(itertools.pairwise(sizes))
         )
         if output_scale is not None:
             with torch.no_grad():
-                last = self.layers[-1] if self.layers else self.inputs[0]
-                last.weight.mul_(output_scale)
-                last.bias.mul_(output_scale)
+                self.layers[-1].weight.mul_(output_scale)
+                self.layers[-1].bias.mul_(output_scale)
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
-        h = self.inputs[0](inputs[0])
-        for layer, x in zip(list(self.inputs)[1:], inputs[1:], strict=True):
-            h = torch.baddbmm(h, x, layer.weight)
-        for layer in self.layers:
-            h = layer(torch.relu_(h))
+        h = inputs[0] if len(inputs) == 1 else torch.cat(inputs, dim=-1)
+        last = len(self.layers) - 1
+        for j, layer in enumerate(self.layers):
+            h = layer(h)
+            if j < last:
+                h = torch.relu_(h)
         return h

@@ -29,12 +29,6 @@ from algorithms.batches import EpisodeBatch
 from algorithms.networks import PopulationMLP
 from algorithms.off_policy import OffPolicyAgent, TrainBatch
 
-CRITIC_OUT = 2
-"""Critic output width: column 0 is Q, column 1 an unused pad (zero gradient, never read).
-A width-1 last layer makes ``torch.bmm`` take a matrix-vector path for a population of one
-and a batched-matrix path otherwise, which rounds differently and breaks bitwise member
-independence (seed ``i`` alone vs inside a population)."""
-
 
 class PADDPG(OffPolicyAgent):
     """Population PA-DDPG."""
@@ -53,9 +47,9 @@ class PADDPG(OffPolicyAgent):
         self._scores: list[np.ndarray] = []  # executed scores [S, E, K], one per step
         streams = self.init_streams
         self.init_networks(
-            critic=PopulationMLP(
-                [d, g, k, p], cfg.hidden, CRITIC_OUT, streams.generators("critic")
-            ).to(self.device),
+            critic=PopulationMLP([d, g, k, p], cfg.hidden, 1, streams.generators("critic")).to(
+                self.device
+            ),
             actor=PopulationMLP([d, g], cfg.hidden, k + p, streams.generators("actor")).to(
                 self.device
             ),

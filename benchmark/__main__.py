@@ -21,7 +21,9 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -116,6 +118,35 @@ def _results_root(text: str) -> str:
     return text
 
 
+def append_run_log(root: Path, name: str, started: str, report: Any) -> None:
+    """One JSON line per ``run`` in ``<results>/run_log.jsonl``: what ran, how long, how busy
+    the workers were, and from which commit (the report's timing section reads it)."""
+    import json
+    import os
+
+    from benchmark.store import git_commit
+
+    entry = {
+        "experiments": name,
+        "started": started,
+        "ended": datetime.now(UTC).isoformat(timespec="seconds"),
+        "wall_s": round(report.wall_s, 1),
+        "workers": report.workers,
+        "busy_s": round(report.busy_s, 1),
+        "utilisation": round(report.utilisation, 3),
+        "ran": len(report.ran),
+        "copied": len(report.copied),
+        "skipped": len(report.skipped),
+        "failed": len(report.failed),
+        "seed_episodes_trained": sum(j.seed_episodes for j in report.ran),
+        "cpu_count": os.cpu_count(),
+        "git": git_commit(),
+    }
+    root.mkdir(parents=True, exist_ok=True)
+    with open(root / "run_log.jsonl", "a") as fh:
+        fh.write(json.dumps(entry, sort_keys=True) + "\n")
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from benchmark import experiments
     from benchmark.executors import make_executor
@@ -135,8 +166,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"{name}: {len(jobs)} jobs, {sum(j.seed_episodes for j in jobs)} seed-episodes, "
         f"executor {executor.name} x{executor.workers}, results in {store.root}"
     )
+    started = datetime.now(UTC).isoformat(timespec="seconds")
     report = run_jobs(jobs, name, store, executor, show_progress=not args.no_progress)
     print(f"{name}: {report.summary()}")
+    append_run_log(store.root, name, started, report)
     for job, message in report.failed:
         print(f"  failed: {job.describe()}: {message}", file=sys.stderr)
     failed = len(report.failed)

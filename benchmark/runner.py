@@ -31,6 +31,14 @@ class RunReport:
     """Already done (by an earlier run or by another runner while we waited)."""
     failed: list[tuple[Job, str]] = field(default_factory=list)
     wall_s: float = 0.0
+    busy_s: float = 0.0
+    """Summed wall time of the jobs trained by this runner's workers."""
+    workers: int = 1
+
+    @property
+    def utilisation(self) -> float:
+        """Share of the workers' time spent training: ``busy_s / (wall_s * workers)``."""
+        return self.busy_s / (self.wall_s * self.workers) if self.wall_s > 0 else 0.0
 
     def summary(self) -> str:
         parts = [
@@ -39,7 +47,23 @@ class RunReport:
             f"skipped {len(self.skipped)} (done)",
             f"failed {len(self.failed)}",
         ]
-        return ", ".join(parts) + f"; {self.wall_s:.1f} s"
+        text = ", ".join(parts) + f"; {self.wall_s:.1f} s"
+        if self.ran:
+            text += f", {self.workers} workers busy {100 * self.utilisation:.0f}% of the time"
+        return text
+
+
+def estimated_cost(job: Job) -> float:
+    """Relative training cost of a job, for scheduling: its seed-episodes, dearer per seed in
+    a small population (a population of S shares its batched matmuls; measured per-seed cost
+    roughly 1 + 3/S of a large one), near nothing for the random policy (no updates), and a
+    multi-UAV episode counting once per UAV."""
+    config = job.config
+    seeds = len(config["seeds"])
+    cost = job.seed_episodes * (1.0 + 3.0 / seeds)
+    if config["algo"] == "random":
+        cost *= 0.1
+    return cost * int(config.get("env_options", {}).get("n_agents", 1))
 
 
 def run_jobs(
@@ -49,15 +73,16 @@ def run_jobs(
     executor: Executor,
     show_progress: bool = True,
 ) -> RunReport:
-    """Run ``jobs`` (of one or several experiments) on one executor; longest jobs first, so
-    the pool is not left waiting on one long job at the end."""
+    """Run ``jobs`` (of one or several experiments) on one executor, dearest first
+    (:func:`estimated_cost`; longest-processing-time-first scheduling), so no worker is left
+    idle while one long job finishes. The report says how busy the workers were."""
     from tqdm import tqdm
 
     start = time.perf_counter()
     for job in jobs:  # refuse a mismatched folder before anything runs
         store.check_config(job)
-    report = RunReport()
-    todo = sorted((j for j in jobs if not store.is_done(j)), key=lambda j: -j.seed_episodes)
+    report = RunReport(workers=executor.workers)
+    todo = sorted((j for j in jobs if not store.is_done(j)), key=lambda j: -estimated_cost(j))
     report.skipped.extend(j for j in jobs if store.is_done(j))
     job_bar = tqdm(
         total=len(jobs),
@@ -127,6 +152,7 @@ def run_jobs(
                     else:
                         store.finish(job, output, executor.name, {"workers": executor.workers})
                         report.ran.append(job)
+                        report.busy_s += output.wall_s
                     finally:
                         store.unlock(job)
                     job_bar.update(1)

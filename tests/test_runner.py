@@ -384,3 +384,22 @@ def test_only_restricts_a_run_to_named_labels(tmp_path: Path) -> None:
     assert exp.only(None) is exp
     with pytest.raises(ConfigError, match=r"--only \['PADDPG'\]: no such run"):
         exp.only(["PADDPG"])
+
+
+def test_jobs_run_dearest_first_and_the_run_is_logged(tmp_path: Path) -> None:
+    from benchmark.runner import estimated_cost
+
+    by_label = {j.label: j for j in experiments.load("fig3").jobs()}
+    long, short = by_label["P-DQN 1000"], by_label["P-DQN"]
+    assert estimated_cost(long) == pytest.approx(5 * estimated_cost(short))
+    obstacles = {j.label: j for j in experiments.load("obstacles").jobs()}
+    assert estimated_cost(obstacles["Random"]) < 0.2 * estimated_cost(obstacles["HER-PDQN"])
+    exp_path = _write(tmp_path / "two.toml", TWO_JOBS.format(episodes=2, updates=1))
+    results = tmp_path / "results"
+    proc = _cli("run", str(exp_path), "--results", str(results), "--workers", "1", "--no-progress")
+    assert proc.returncode == 0 and "busy" in proc.stdout
+    (line,) = (results / "run_log.jsonl").read_text().splitlines()
+    entry = json.loads(line)
+    assert entry["experiments"] == "two" and entry["ran"] == 2 and entry["workers"] == 1
+    assert 0 < entry["utilisation"] <= 1 and entry["seed_episodes_trained"] == 2 * 2  # 2 x 1 seed
+    assert set(entry["git"]) == {"commit", "dirty"}

@@ -2,8 +2,9 @@
 
 - ``figures``: every figure the results allow, PNG + PDF, into ``--out``
   (default ``paper_figures/output``), with ``figures.json`` (names, captions, skipped ones);
-- ``tables``: ``<results>/tables/summary.{md,csv,tex}``, ``claims.{md,csv}`` and, if
-  experiment ``multi_agent`` has results, ``multi_agent.{md,csv}`` (else a skip message);
+- ``tables``: ``<results>/tables/summary.{md,csv,tex}``, ``claims.{md,csv}``, ``why.md``
+  and, if experiments ``ablations`` / ``multi_agent`` have results, ``ablations.{md,csv}`` /
+  ``multi_agent.{md,csv}`` (else a skip message each);
 - ``report``: the tables and ``<results>/report.md`` (embedding the figures in ``--out``);
 - ``all``: figures, then tables and report;
 - ``readme``: the README's marked result sections from the tables (``paper_figures.readme``).
@@ -47,11 +48,15 @@ def main(argv: list[str] | None = None) -> int:
         log = build_figures(results, out)
         print(f"figures: {len(log.made)} written to {out}, {len(log.skipped)} skipped")
     if args.command in ("tables", "report", "all"):
+        from paper_figures.ablations import missing
         from paper_figures.views import multi_agent_missing
 
         why = multi_agent_missing(results)
         if why:
             print(f"skipped multi_agent table: {why}")
+        no_ablations = missing(results)
+        if no_ablations:
+            print(f"skipped ablations table: {no_ablations}")
     if args.command == "tables":
         from paper_figures.tables import write_tables
 
@@ -61,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         from paper_figures.report import build_report
 
         path = build_report(results, out)
-        tables = "summary.* claims.*" + ("" if why else " multi_agent.*")
+        tables = "summary.* claims.* why.md" + ("" if no_ablations else " ablations.*")
+        tables += "" if why else " multi_agent.*"
         print(f"wrote {results.root / 'tables'}/{tables} and {path}")
     if args.command == "readme":
         from paper_figures.readme import update_readme

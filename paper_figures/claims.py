@@ -1,10 +1,21 @@
-"""The paper's claims, each checked by a stated rule: ``<results>/tables/claims.{md,csv}``.
+"""The paper's claims, each checked by a stated rule (:mod:`paper_figures.rules`) under each
+reading of HER (:mod:`paper_figures.readings`): ``<results>/tables/claims.{md,csv}``.
 
-Claims 1 and 1b (P-DQN fails, also after 1000 episodes) and 2 (HER-PDQN converges) read
-experiment fig3, claim 3 (m = 2 worst, m = 4, 8, 32 alike) experiment fig4 with m taken from
-config.json (``algo_config.her.m``), claim 4 (one turn, then straight) trajectories/fig5.json
-with the turn phases of :mod:`paper_figures.geometry`. A claim without its data gets the
-verdict "no data"; a claim read from an including experiment (e.g. ``quick``) says so.
+One row per claim, reading and measure:
+
+- 1 (P-DQN fails, HER-PDQN learns): fig3's P-DQN against the m = 4 HER run of each reading
+  (fig3's HER-PDQN at sample time, her_readings' "store m=4" at store time); 1b (P-DQN still
+  fails after 1000 episodes) has no HER reading;
+- 2 (converges within about 50 episodes), per reading on two measures: the training return
+  (the paper's) and the evaluation success (ours), with the same episode limit;
+- 3 (m = 2 worst, m = 4, 8, 32 alike) per reading: sample time, store time, store time with
+  50,000 real transitions;
+- 4 (one turn, then straight): the one episode of trajectories/fig5.json (only if its run is
+  in the store) and the whole population of evaluation episodes of each reading's run.
+
+Claims 2 and 4 at sample time also list the ablation settings under which they hold
+(:mod:`paper_figures.ablations`). A claim without its data gets the verdict "no data"; a
+claim read from an including experiment (e.g. ``quick``) says so.
 """
 
 from __future__ import annotations
@@ -15,78 +26,96 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from paper_figures import metrics, stats
-from paper_figures.formatting import csv_text, fmt, fmt_episode, markdown_table, write_text
-from paper_figures.geometry import (
-    TURN_DEG,
-    actions,
-    heading_change,
-    phase_span,
-    turn_phases,
-    turning,
+from paper_figures import metrics, rules
+from paper_figures.ablations import (
+    POPULATION_MEASURE,
+    RETURN_MEASURE,
+    SUCCESS_MEASURE,
+    ablation_rows,
+    holds_under,
 )
+from paper_figures.formatting import csv_text, fmt, markdown_table, write_text
+from paper_figures.geometry import actions, heading_change, phase_span, turn_phases, turning
 from paper_figures.load import Results
 from paper_figures.metrics import RunStats
-from paper_figures.views import View, select
+from paper_figures.population import Population, population
+from paper_figures.readings import (
+    NO_HER,
+    READINGS,
+    SAMPLE,
+    STORE,
+    Reading,
+    RunRef,
+    her_run,
+    reading_of,
+    sweep,
+)
+from paper_figures.rules import PAPER, TEXT
+from paper_figures.views import View, select, trajectory_run_missing
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
 NO_DATA = "no data"
 
-CLAIMS_COLUMNS = ["id", "claim", "paper", "rule", "measured", "verdict"]
+CLAIMS_COLUMNS = [
+    "id",
+    "claim",
+    "paper",
+    "reading",
+    "measure",
+    "rule",
+    "measured",
+    "verdict",
+    "holds_under",
+]
+CLAIMS_HEADER = ["#", "claim", "reading", "measure", "measured", "verdict", "holds under"]
+NOT_EVALUATED = "-"
 
-FAIL_MAX = 0.2
-FAIL_MARGIN = 0.5
-LONG_RETURN_MAX = -90.0
-CONVERGE_FRACTION = 0.9
-CONVERGE_EPISODES = 100
-CONVERGE_MIN_FINAL = 0.5
-EQUAL_SPREAD = 0.1
-TURN_START_MAX_T = 5
-CORRECTIONS_MAX = 1
-CORRECTION_MAX_LEN = 2
-
-RULE_1 = (
-    f"reproduced if P-DQN's final mean success (fig3, 200 episodes) < {FAIL_MAX} and < "
-    f"HER-PDQN's final mean success - {FAIL_MARGIN}"
-)
-RULE_1B = (
-    f"reproduced if P-DQN 1000's final mean success < {FAIL_MAX} and its final training "
-    f"return (mean over seeds of the last 10 episodes) <= {LONG_RETURN_MAX:g}"
-)
-RULE_2 = (
-    f"reproduced if HER-PDQN's final mean success >= {CONVERGE_MIN_FINAL} and the first "
-    f"evaluation at which the mean success over seeds >= {CONVERGE_FRACTION} x its final mean "
-    f"is at <= {CONVERGE_EPISODES} training episodes"
-)
-RULE_3 = (
-    "reproduced if m=2's final mean success is strictly the lowest of m = 2, 4, 8, 32 and "
-    f"either the spread (max - min) of the m = 4, 8, 32 final means is <= {EQUAL_SPREAD} or "
-    "their 95% bootstrap CIs of the mean (2000 resamples, default_rng(0)) overlap pairwise"
-)
-RULE_4 = (
-    "from trajectories/fig5.json, a turn phase being a maximal run of steps that change the "
-    f"heading by more than {TURN_DEG:g} deg: reproduced if the episode reaches the goal, the "
-    f"first turn phase starts at t <= {TURN_START_MAX_T}, and after it at most "
-    f"{CORRECTIONS_MAX} further turn phase (a correction) of at most {CORRECTION_MAX_LEN} "
-    "steps occurs; every other step holds the heading"
-)
+EPISODE_MEASURE = "one episode (fig5.json)"
 
 
 @dataclass(frozen=True)
 class Claim:
     id: str
-    claim: str
-    paper: str
+    reading: str
+    measure: str
     rule: str
     measured: str
     verdict: str
+    holds_under: str = NOT_EVALUATED
+    decides: str = ""
+    """The comparisons that decide the verdict, e.g. ``"P-DQN 0.010 < 0.2"`` (for the README)."""
+
+    @property
+    def claim(self) -> str:
+        return TEXT[self.id]
 
     def row(self) -> list[str]:
-        return [self.id, self.claim, self.paper, self.rule, self.measured, self.verdict]
+        return [
+            self.id,
+            self.claim,
+            PAPER[self.id],
+            self.reading,
+            self.measure,
+            self.rule,
+            self.measured,
+            self.verdict,
+            self.holds_under,
+        ]
+
+    def display_row(self) -> list[str]:
+        return [
+            self.id,
+            self.claim,
+            self.reading,
+            self.measure,
+            self.measured,
+            self.verdict,
+            self.holds_under,
+        ]
 
 
-def _verdict(ok: bool) -> str:
+def verdict(ok: bool) -> str:
     return REPRODUCED if ok else NOT_REPRODUCED
 
 
@@ -94,131 +123,150 @@ def _source(view: View) -> str:
     return f" [from {view.note}]" if view.note else ""
 
 
-def _stats_of(view: View | None, display: str, refs: Any) -> RunStats | None:
-    if view is None:
-        return None
-    found = metrics.find_run(view, display)
-    if found is None:
-        return None
-    s = metrics.run_stats(view, *found, refs)
-    return s if s.seeds > s.diverged else None
-
-
 def _ran(s: RunStats) -> str:
     extra = f", {s.diverged} diverged" if s.diverged else ""
     return f"{s.seeds - s.diverged} seeds{extra}, {s.episodes} episodes"
 
 
-def claim_pdqn_fails(results: Results) -> list[Claim]:
-    view = select(results, "fig3")
-    her = _stats_of(view, "HER-PDQN", results.references)
-    pdqn = _stats_of(view, "P-DQN", results.references)
-    long = _stats_of(view, "P-DQN 1000", results.references)
-    text1 = "P-DQN without HER fails on the sparse-reward task (HER-PDQN learns it)"
-    paper1 = "Sec. III.B, Fig. 3: 'the original P-DQN performs poorly'"
-    if her is None or pdqn is None:
-        c1 = Claim("1", text1, paper1, RULE_1, "fig3 HER-PDQN and P-DQN runs needed", NO_DATA)
-    else:
-        ok = pdqn.final_mean < FAIL_MAX and pdqn.final_mean < her.final_mean - FAIL_MARGIN
-        measured = (
-            f"P-DQN {fmt(pdqn.final_mean, 3)} ({_ran(pdqn)}); HER-PDQN {fmt(her.final_mean, 3)} "
-            f"({_ran(her)})"
-        )
-        if long is not None:
-            measured += f"; P-DQN 1000: {fmt(long.final_mean, 3)} after {long.episodes} episodes"
-        c1 = Claim("1", text1, paper1, RULE_1, measured + _source(view), _verdict(ok))
-    text1b = "P-DQN still fails after 1000 episodes (return around -100)"
-    paper1b = "Sec. III.B: 'P-DQN receives an averaged return around -100 even after 1000 epochs'"
-    if long is None:
-        c1b = Claim("1b", text1b, paper1b, RULE_1B, "fig3 P-DQN 1000 run needed", NO_DATA)
-    else:
-        ok = long.final_mean < FAIL_MAX and long.final_train_return <= LONG_RETURN_MAX
-        measured = (
-            f"final success {fmt(long.final_mean, 3)}, final training return "
-            f"{fmt(long.final_train_return, 1)} ({_ran(long)})"
-        )
-        c1b = Claim("1b", text1b, paper1b, RULE_1B, measured + _source(view), _verdict(ok))
-    return [c1, c1b]
+def _ci(s: RunStats) -> str:
+    return f"[{fmt(s.mean_low, 3)}, {fmt(s.mean_high, 3)}]"
 
 
-def claim_converges(results: Results) -> Claim:
-    text = "HER-PDQN converges to a stable policy within about 50 episodes"
-    paper = "Sec. III.B, Fig. 3: 'converged to a stable policy around 50 episodes of training'"
+def fig3_run(results: Results, display: str) -> tuple[View, RunStats] | None:
     view = select(results, "fig3")
-    her = _stats_of(view, "HER-PDQN", results.references)
-    if view is None or her is None:
-        return Claim("2", text, paper, RULE_2, "fig3 HER-PDQN run needed", NO_DATA)
-    env, label = metrics.find_run(view, "HER-PDQN")  # type: ignore[misc]
-    curve = metrics.eval_curve(view, env, label)
-    target = CONVERGE_FRACTION * her.final_mean
-    first = stats.episodes_to_threshold(curve["episode"], curve["mean"], target)
-    sustained = stats.first_sustained(curve["episode"], curve["mean"], target)
-    ok = (
-        her.final_mean >= CONVERGE_MIN_FINAL and math.isfinite(first) and first <= CONVERGE_EPISODES
-    )
+    found = metrics.find_run(view, display) if view is not None else None
+    if view is None or found is None:
+        return None
+    s = metrics.run_stats(view, *found, results.references)
+    return (view, s) if s.seeds > s.diverged else None
+
+
+def _missing_her(reading: Reading) -> str:
+    if reading == SAMPLE:
+        return "fig3 HER-PDQN run (HER at sample time, buffer 50,000) needed"
+    return "a store-time m = 4 run with a 50,000-row buffer (her_readings 'store m=4') needed"
+
+
+def claim_1(results: Results, reading: Reading) -> Claim:
+    pdqn = fig3_run(results, "P-DQN")
+    ref = her_run(results, reading)
+    if pdqn is None or ref is None:
+        why = "fig3 P-DQN run needed" if pdqn is None else _missing_her(reading)
+        return Claim("1", reading.name, "final success", rules.RULE_1, why, NO_DATA)
+    view, p = pdqn
+    her = ref.stats(results)
+    ok = rules.rule_1(p.final_mean, her.final_mean)
     measured = (
-        f"final mean success {fmt(her.final_mean, 3)}; mean first >= {fmt(target, 3)} at episode "
-        f"{fmt_episode(first)} (and stays from episode {fmt_episode(sustained)}); {_ran(her)}"
+        f"P-DQN {fmt(p.final_mean, 3)} {_ci(p)} ({_ran(p)}); {ref.name} {fmt(her.final_mean, 3)} "
+        f"{_ci(her)} ({_ran(her)})"
     )
-    return Claim("2", text, paper, RULE_2, measured + _source(view), _verdict(ok))
-
-
-def _overlap(intervals: Sequence[tuple[float, float]]) -> bool:
-    return all(
-        max(a[0], b[0]) <= min(a[1], b[1])
-        for i, a in enumerate(intervals)
-        for b in intervals[i + 1 :]
+    long = fig3_run(results, "P-DQN 1000")
+    if long is not None and reading == SAMPLE:
+        measured += f"; P-DQN 1000: {fmt(long[1].final_mean, 3)} after {long[1].episodes} episodes"
+    overlap = rules.cis_overlap([_pair(p), _pair(her)])
+    decides = (
+        f"P-DQN {rules.relation(p.final_mean, rules.FAIL_MAX)}; {ref.name} - P-DQN = "
+        f"{rules.relation(her.final_mean - p.final_mean, rules.FAIL_MARGIN)}; their mean CIs "
+        f"{'overlap' if overlap else 'do not overlap'}"
     )
+    return Claim(
+        "1", reading.name, "final success", rules.RULE_1, measured + _source(view), verdict(ok),
+        decides=decides,
+    )  # fmt: skip
 
 
-def claim_m_sweep(results: Results) -> Claim:
-    text = "m = 2 performs worst; m = 4, 8, 32 perform nearly the same"
-    paper = "Sec. III.C, Fig. 4"
-    view = select(results, "fig4")
-    if view is None:
-        return Claim("3", text, paper, RULE_3, "fig4 runs needed", NO_DATA)
-    by_m: dict[int, RunStats] = {}
-    for env in view.envs():
-        for label in view.labels(env):
-            m = metrics.her_m(view, env, label)  # config.json algo_config.her.m
-            s = metrics.run_stats(view, env, label, results.references)
-            if math.isfinite(m) and int(m) in (2, 4, 8, 32) and s.seeds > s.diverged:
-                by_m.setdefault(int(m), s)
-    missing = [m for m in (2, 4, 8, 32) if m not in by_m]
+def _pair(s: RunStats) -> tuple[float, float]:
+    return (s.mean_low, s.mean_high)
+
+
+def claim_1b(results: Results) -> Claim:
+    long = fig3_run(results, "P-DQN 1000")
+    measure = "final success and training return"
+    if long is None:
+        return Claim("1b", NO_HER, measure, rules.RULE_1B, "fig3 P-DQN 1000 run needed", NO_DATA)
+    view, s = long
+    ok = rules.rule_1b(s.final_mean, s.final_train_return)
+    measured = (
+        f"final success {fmt(s.final_mean, 3)}, final training return "
+        f"{fmt(s.final_train_return, 1)} ({_ran(s)})"
+    )
+    decides = (
+        f"final success {rules.relation(s.final_mean, rules.FAIL_MAX)}; final training return "
+        f"{rules.relation(s.final_train_return, rules.LONG_RETURN_MAX, 1)}"
+    )
+    return Claim(
+        "1b", NO_HER, measure, rules.RULE_1B, measured + _source(view), verdict(ok),
+        decides=decides,
+    )  # fmt: skip
+
+
+def claim_2(results: Results, reading: Reading, holds: dict[str, str]) -> list[Claim]:
+    ref = her_run(results, reading)
+    measures = (
+        (RETURN_MEASURE, rules.RULE_2_RETURN),
+        (SUCCESS_MEASURE, rules.RULE_2_SUCCESS),
+    )
+    if ref is None:
+        why = _missing_her(reading)
+        return [Claim("2", reading.name, m, r, why, NO_DATA) for m, r in measures]
+    ret, suc = ref.convergence(results)
+    s = ref.stats(results)
+    out = []
+    for (measure, rule), c, describe in zip(
+        measures, (ret, suc), (rules.describe_return, rules.describe_success), strict=True
+    ):
+        measured, decides = describe(c)  # type: ignore[operator]
+        out.append(
+            Claim(
+                "2",
+                reading.name,
+                measure,
+                rule,
+                f"{measured}; {ref.name}: {_ran(s)}{_source(ref.view)}",
+                verdict(c.ok),
+                holds.get(measure, NOT_EVALUATED) if reading == SAMPLE else NOT_EVALUATED,
+                decides,
+            )
+        )
+    return out
+
+
+def sweep_stats(results: Results, reading: Reading) -> dict[int, tuple[RunRef, RunStats]]:
+    return {m: (ref, ref.stats(results)) for m, ref in sweep(results, reading).items()}
+
+
+def claim_3(results: Results, reading: Reading) -> Claim:
+    found = sweep_stats(results, reading)
+    missing = [m for m in rules.SWEEP_M if m not in found]
     if missing:
-        return Claim("3", text, paper, RULE_3, f"fig4 runs with m = {missing} missing", NO_DATA)
-    means = {m: by_m[m].final_mean for m in (2, 4, 8, 32)}
-    worst = all(means[2] < means[m] for m in (4, 8, 32))
-    rest = [means[m] for m in (4, 8, 32)]
-    spread = max(rest) - min(rest)
-    cis = [(by_m[m].mean_low, by_m[m].mean_high) for m in (4, 8, 32)]
-    overlap = _overlap(cis)
-    ok = worst and (spread <= EQUAL_SPREAD or overlap)
+        why = f"runs of m = {missing} at {reading.name} missing"
+        return Claim("3", reading.name, "final success by m", rules.RULE_3, why, NO_DATA)
+    means = {m: s.final_mean for m, (_, s) in found.items()}
+    cis = {m: _pair(s) for m, (_, s) in found.items()}
+    v = rules.rule_3(means, cis)
+    sources = sorted({ref.view.source for ref, _ in found.values()})
     measured = (
         "final mean success "
-        + ", ".join(f"m={m}: {fmt(means[m], 3)}" for m in (2, 4, 8, 32))
-        + f"; m=2 lowest: {'yes' if worst else 'no'}; spread of m=4/8/32: {fmt(spread, 3)}; "
+        + ", ".join(f"m={m}: {fmt(means[m], 3)}" for m in rules.SWEEP_M)
+        + f"; m=2 lowest: {'yes' if v.worst else 'no'}; spread of m=4/8/32: {fmt(v.spread, 3)}; "
         + "mean CIs "
-        + ", ".join(
-            f"m={m} [{fmt(by_m[m].mean_low, 3)}, {fmt(by_m[m].mean_high, 3)}]" for m in (4, 8, 32)
-        )
-        + f" ({'overlap' if overlap else 'do not all overlap'})"
+        + ", ".join(f"m={m} [{fmt(cis[m][0], 3)}, {fmt(cis[m][1], 3)}]" for m in (4, 8, 32))
+        + f" ({'overlap' if v.overlap else 'do not all overlap'}) [{', '.join(sources)}]"
     )
-    return Claim("3", text, paper, RULE_3, measured + _source(view), _verdict(ok))
+    decides = (
+        f"m=2 {'is' if v.worst else 'is not'} strictly the lowest; spread of m=4/8/32 "
+        f"{rules.relation(v.spread, rules.EQUAL_SPREAD)}; their CIs "
+        f"{'overlap' if v.overlap else 'do not all overlap'}"
+    )
+    return Claim("3", reading.name, "final success by m", rules.RULE_3, measured, verdict(v.ok),
+                 decides=decides)  # fmt: skip
 
 
 def one_turn_then_straight(trajectory: dict[str, Any]) -> tuple[bool, str]:
-    """``(verdict, description)`` of :data:`RULE_4` on one trajectory document."""
+    """``(verdict, description)`` of :data:`rules.RULE_4` on one trajectory document."""
     acts = actions(trajectory)
     phases = turn_phases(turning(trajectory))
     success = bool(trajectory.get("success"))
-    ok = (
-        success
-        and len(phases) >= 1
-        and phases[0][0] <= TURN_START_MAX_T
-        and len(phases) - 1 <= CORRECTIONS_MAX
-        and all(length <= CORRECTION_MAX_LEN for _, length in phases[1:])
-    )
     steps = trajectory["steps"]
     parts = []
     for start, length in phases:
@@ -230,35 +278,90 @@ def one_turn_then_straight(trajectory: dict[str, Any]) -> tuple[bool, str]:
         f"{len(phases)} turn phase(s){': ' + ', '.join(parts) if parts else ''}; "
         f"{forward} forward and {len(acts) - forward} turn actions"
     )
-    return ok, described
+    return rules.rule_4(success, phases), described
 
 
-def claim_one_turn(results: Results) -> Claim:
-    text = "The trained HER-PDQN policy turns towards the goal once, then flies straight to it"
-    paper = "Sec. III.D, Fig. 5"
+def claim_4_episode(results: Results) -> Claim:
     traj = results.trajectories.get("fig5")
+    rule = rules.RULE_4
     if traj is None:
-        return Claim("4", text, paper, RULE_4, "trajectories/fig5.json needed", NO_DATA)
+        return Claim("4", "-", EPISODE_MEASURE, rule, "trajectories/fig5.json needed", NO_DATA)
+    why = trajectory_run_missing(results, traj)
+    if why is not None:
+        return Claim("4", "-", EPISODE_MEASURE, rule, f"trajectories/fig5.json: {why}", NO_DATA)
+    view = select(results, str(traj["experiment"]), fallback=False)
+    assert view is not None  # the run is in the store
+    reading = reading_of(view, str(traj["env"]), str(traj["label"]))
     ok, described = one_turn_then_straight(traj)
-    who = f" [{traj.get('experiment', '?')}/{traj.get('label', '?')} seed {traj.get('seed', '?')}]"
-    return Claim("4", text, paper, RULE_4, described + who, _verdict(ok))
+    who = f" [{traj['experiment']}/{traj['label']} seed {traj['seed']}]"
+    return Claim(
+        "4", reading.name if reading else "-", EPISODE_MEASURE, rule, described + who,
+        verdict(ok), decides=("passes" if ok else "fails") + " the one-episode rule",
+    )  # fmt: skip
 
 
-def claims(results: Results) -> list[Claim]:
+def describe_population(p: Population) -> str:
+    return (
+        f"{'at least' if p.ok else 'fewer than'} half of the episodes pass: "
+        f"{rules.relation(p.passing, rules.POPULATION_MIN)}"
+    )
+
+
+def claim_4_population(results: Results, reading: Reading, holds: dict[str, str]) -> Claim:
+    ref = her_run(results, reading)
+    rule = rules.RULE_4_POPULATION
+    if ref is None:
+        return Claim("4", reading.name, POPULATION_MEASURE, rule, _missing_her(reading), NO_DATA)
+    found = population(results, ref)
+    if isinstance(found, str):
+        return Claim("4", reading.name, POPULATION_MEASURE, rule, found, NO_DATA)
+    under = holds.get(POPULATION_MEASURE, NOT_EVALUATED) if reading == SAMPLE else NOT_EVALUATED
+    return Claim(
+        "4", reading.name, POPULATION_MEASURE, rule, found.describe(), verdict(found.ok), under,
+        describe_population(found),
+    )  # fmt: skip
+
+
+def claims(results: Results, holds: dict[str, str] | None = None) -> list[Claim]:
+    """Every claim row; ``holds`` maps a measure of claims 2 and 4 to the text of its "holds
+    under" cell (default: computed from the ablations runs)."""
+    if holds is None:
+        holds = holds_under(ablation_rows(results))
     return [
-        *claim_pdqn_fails(results),
-        claim_converges(results),
-        claim_m_sweep(results),
-        claim_one_turn(results),
+        *(claim_1(results, r) for r in (SAMPLE, STORE)),
+        claim_1b(results),
+        *(c for r in (SAMPLE, STORE) for c in claim_2(results, r, holds)),
+        *(claim_3(results, r) for r in READINGS),
+        claim_4_episode(results),
+        *(claim_4_population(results, r, holds) for r in (SAMPLE, STORE)),
     ]
 
 
-def write_claims(results: Results, out_dir: Path) -> list[Path]:
-    rows = [c.row() for c in claims(results)]
-    md = "# Claims of the paper\n\n" + markdown_table(
-        ["#", "claim", "paper", "rule", "measured", "verdict"], rows
-    )
+def claims_markdown(rows: Sequence[Claim]) -> str:
+    """The claims table, then each rule once and the notes."""
+    lines = [markdown_table(CLAIMS_HEADER, [c.display_row() for c in rows]), "Rules:", ""]
+    seen: list[tuple[str, str]] = []
+    for c in rows:
+        if (c.id, c.rule) not in seen:
+            seen.append((c.id, c.rule))
+            lines.append(f"- claim {c.id}, {c.measure}: {c.rule}.")
+    lines += [
+        "",
+        f"Readings of HER: {'; '.join(r.name for r in READINGS)} (config.json "
+        "algo_config.her.mode and buffer_size; see paper_figures/readings.py). "
+        + rules.LIMIT_NOTE
+        + " "
+        + rules.TOLERANCE_NOTE,
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def write_claims(
+    results: Results, out_dir: Path, rows: Sequence[Claim] | None = None
+) -> list[Path]:
+    rows = list(rows) if rows is not None else claims(results)
+    md = "# Claims of the paper\n\n" + claims_markdown(rows)
     return [
         write_text(out_dir / "claims.md", md),
-        write_text(out_dir / "claims.csv", csv_text(CLAIMS_COLUMNS, rows)),
+        write_text(out_dir / "claims.csv", csv_text(CLAIMS_COLUMNS, [c.row() for c in rows])),
     ]

@@ -7,8 +7,13 @@
 - ``fig4``: experiment fig4, HER-PDQN with m = 2, 4, 8, 32 (config.json
   ``algo_config.her.m``), panels as (a), (b) of fig3.
 - ``curves_<experiment>``: evaluation success of every run, one panel per env (for every
-  experiment but fig3 and fig4, whose curves are Figs. 3 and 4, and multi_agent, whose
-  curves are ``multi_agent_curves``).
+  experiment but fig3 and fig4, whose curves are Figs. 3 and 4, multi_agent, whose curves are
+  ``multi_agent_curves``, and ablations / her_readings, which have their own figures).
+
+When the runs' eval.csv has ``crash_rate`` and ``timeout_rate`` (how the evaluation episodes
+ended), each figure gets a second row: crash and timeout rate vs training episode for fig3
+and fig4 (and the long run's, crash solid, timeout dotted), the crash rate under each env's
+panel for ``curves_<experiment>`` (timeouts are the rest: 1 - success - crash).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from paper_figures.formatting import env_name
 from paper_figures.load import Results
 from paper_figures.plotting import (
     Skip,
+    band,
     display_name,
     diverged_note,
     experiment_view,
@@ -32,6 +38,7 @@ from paper_figures.plotting import (
     seed_note,
     source_note,
     styled,
+    success_axes,
 )
 from paper_figures.views import View
 
@@ -53,13 +60,33 @@ def _main_env(view: View, wanted: tuple[str, ...]) -> str:
     return best
 
 
+HEIGHT = 2.5
+"""Height (in) of a learning-curve figure; twice with the outcome row."""
+
+
+def _long_outcomes(ax, view: View, env: str, long: list[str]) -> None:
+    """Crash (solid) and timeout (dotted) rate of the long run(s)."""
+    for label in long:
+        for column, ls in (("crash_rate", "-"), ("timeout_rate", ":")):
+            curve = metrics.eval_curve(view, env, label, column)
+            if curve.empty:
+                continue
+            what = "crash" if column == "crash_rate" else "timeout"
+            band(ax, curve["episode"], curve["mean"], curve["std"], style.colour(label), ls,
+                 f"{display_name(view, label)}: {what}", clip=(0.0, 1.0))  # fmt: skip
+    success_axes(ax)
+    ax.set_ylabel("evaluation crash / timeout rate")
+
+
 def _learning_curves(view: View, env: str, main: list[str], long: list[str], title: str):
     episodes = int(
         view.runs[view.runs["label"].isin(main) & (view.runs["env"] == env)]["episodes"].max()
     )
     panels = 3 if long else 2
-    fig = style.figure(style.DOUBLE_COLUMN, 2.5)
-    axes = fig.subplots(1, panels)
+    outcomes = metrics.has_outcomes(view, env, main + long)
+    fig = style.figure(style.DOUBLE_COLUMN, HEIGHT * (2 if outcomes else 1))
+    grid = fig.subplots(2 if outcomes else 1, panels, squeeze=False)
+    axes = grid[0]
     plot_return(axes[0], view, env, main, episodes)
     axes[0].set_title(f"(a) training return ({metrics.SMOOTH_WINDOW}-ep. moving avg.)")
     axes[0].set_xlim(0, max(episodes - 1, 1))
@@ -73,8 +100,31 @@ def _learning_curves(view: View, env: str, main: list[str], long: list[str], tit
         axes[2].set_xlim(0, max(long_eps, 1))
         axes[2].set_title(f"(c) {', '.join(style.algo_name(x) for x in long)}: eval. success")
         axes[2].legend(loc="best")
+    if outcomes:
+        letters = "def" if long else "cd"
+        for ax, column, what in zip(
+            grid[1], ("crash_rate", "timeout_rate"), ("crash", "timeout"), strict=False
+        ):
+            plot_success(ax, view, env, main, column=column)
+            ax.set_title(f"({letters[0 if what == 'crash' else 1]}) evaluation {what} rate")
+            ax.set_xlim(0, max(episodes, 1))
+        if long:
+            _long_outcomes(grid[1][2], view, env, long)
+            grid[1][2].set_xlim(0, max(long_eps, 1))
+            grid[1][2].set_title(f"(f) {', '.join(style.algo_name(x) for x in long)}: outcomes")
+            grid[1][2].legend(loc="best")
     fig.suptitle(title)
-    return fig
+    return fig, outcomes
+
+
+def outcome_note(outcomes: bool, rows: str) -> str:
+    """Caption sentence of the outcome row (``rows`` names its panels), "" without it."""
+    if not outcomes:
+        return ""
+    return (
+        f" {rows}: how the evaluation episodes ended, crash and timeout rates (success + crash + "
+        "timeout = 1)."
+    )
 
 
 @styled
@@ -86,14 +136,18 @@ def fig3(results: Results, out: Path) -> tuple[list[Path], str]:
     main = [lab for lab in labels if lab not in long]
     if not main:
         raise Skip(f"experiment 'fig3' has only the {LONG_RUN} run")
-    fig = _learning_curves(view, env, main, long, f"HER-PDQN vs P-DQN on {env_name(env)}")
+    fig, outcomes = _learning_curves(view, env, main, long, f"HER-PDQN vs P-DQN on {env_name(env)}")
     paths = style.save(fig, out, "fig3")
     caption = (
         f"Learning curves on {env_name(env)} (paper Fig. 3). (a) Training return per episode, "
         f"each seed smoothed with a trailing {metrics.SMOOTH_WINDOW}-episode moving average; "
         "(b) greedy evaluation success rate on the fixed evaluation goals"
         + (f"; (c) {LONG_RUN}, the P-DQN run continued to its last episode" if long else "")
-        + ". Lines: mean over seeds; bands: ±1 std (ddof = 0; success bands clipped to [0, 1]); "
+        + "."
+        + outcome_note(
+            outcomes, "(d), (e)" + (", (f) (crash solid, timeout dotted)" if long else "")
+        )
+        + " Lines: mean over seeds; bands: ±1 std (ddof = 0; rate bands clipped to [0, 1]); "
         f"diverged seeds excluded. {seed_note(view, env, main + long)}.{source_note(view)}"
     )
     return paths, caption
@@ -112,14 +166,16 @@ def fig4(results: Results, out: Path) -> tuple[list[Path], str]:
     labels = sorted(
         view.labels(env), key=lambda lab: (_m_key(view, env, lab), style.label_key(lab))
     )
-    fig = _learning_curves(
+    fig, outcomes = _learning_curves(
         view, env, labels, [], f"HER-PDQN with m relabelled goals on {env_name(env)}"
     )
     paths = style.save(fig, out, "fig4")
     caption = (
         f"HER-PDQN with future goal sampling m = 2, 4, 8, 32 on {env_name(env)} (paper Fig. 4). "
         f"(a) Training return per episode ({metrics.SMOOTH_WINDOW}-episode trailing moving "
-        "average per seed); (b) greedy evaluation success rate. Mean ± 1 std over seeds, "
+        "average per seed); (b) greedy evaluation success rate."
+        + outcome_note(outcomes, "(c), (d)")
+        + " Mean ± 1 std over seeds, "
         f"diverged seeds excluded. {seed_note(view, env, labels)}.{source_note(view)}"
     )
     return paths, caption
@@ -131,17 +187,24 @@ def curves(results: Results, out: Path, experiment: str) -> tuple[list[Path], st
     envs = view.envs()
     ncols = min(len(envs), 2 if len(envs) == 4 else 3)
     nrows = math.ceil(len(envs) / ncols)
+    outcomes = any(metrics.has_outcomes(view, env, view.labels(env)) for env in envs)
     width = style.SINGLE_COLUMN if len(envs) == 1 else style.DOUBLE_COLUMN
-    fig = style.figure(width, 2.1 * nrows + 0.5)
-    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
+    rows = 2 * nrows if outcomes else nrows
+    fig = style.figure(width, 2.1 * rows + 0.5)
+    grid = fig.subplots(rows, ncols, squeeze=False)
+    axes = np.atleast_1d(grid[::2] if outcomes else grid).ravel()
+    below = np.atleast_1d(grid[1::2]).ravel() if outcomes else np.array([])
     handles: dict[str, Any] = {}
-    for ax, env in zip(axes, envs, strict=False):
+    for i, (ax, env) in enumerate(zip(axes, envs, strict=False)):
         labels = view.labels(env)
         plot_success(ax, view, env, labels, diverged_in_legend=False)
         ax.set_title(env_name(env))
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
-    for ax in axes[len(envs) :]:
+        if outcomes:
+            plot_success(below[i], view, env, labels, diverged_in_legend=False, column="crash_rate")
+            below[i].set_title(f"{env_name(env)}: crash rate")
+    for ax in [*axes[len(envs) :], *below[len(envs) :]]:
         ax.set_visible(False)
     order = list(dict.fromkeys(display_name(view, lab) for lab in view.labels()))
     order = [d for d in order if d in handles]
@@ -157,6 +220,14 @@ def curves(results: Results, out: Path, experiment: str) -> tuple[list[Path], st
     caption = (
         f"Greedy evaluation success rate vs training episodes of every run of experiment "
         f"{experiment}, one panel per env; mean ± 1 std over seeds (ddof = 0, clipped to "
-        "[0, 1]), diverged seeds excluded." + diverged_note(view) + source_note(view)
+        "[0, 1]), diverged seeds excluded."
+        + (
+            " Below each env: the evaluation crash rate (timeouts are the rest, 1 - success - "
+            "crash)."
+            if outcomes
+            else ""
+        )
+        + diverged_note(view)
+        + source_note(view)
     )
     return paths, caption

@@ -8,6 +8,7 @@ data); so is a trajectory figure whose run is not in the store (with a warning).
 
 - ``fig3``, ``fig4``, ``curves_<experiment>``: :mod:`paper_figures.curves`;
 - ``fig5``, ``trajectories_<name>``: :mod:`paper_figures.trajectories`;
+- ``her_readings``, ``ablations``: :mod:`paper_figures.reading_figures`;
 - ``aggregate_<experiment>``: :mod:`paper_figures.aggregates`;
 - ``multi_agent_curves``, ``multi_agent_episode_<label>``: :mod:`paper_figures.multi_uav`.
 """
@@ -21,15 +22,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from paper_figures.ablations import ABLATIONS
 from paper_figures.aggregates import aggregate
 from paper_figures.curves import PAPER_EXPERIMENTS, curves, fig3, fig4
 from paper_figures.load import MULTI_AGENT, Results
 from paper_figures.multi_uav import multi_jobs
 from paper_figures.plotting import Skip, Unbacked
+from paper_figures.reading_figures import ablations, her_readings
+from paper_figures.readings import HER_READINGS
 from paper_figures.trajectories import fig5, trajectory_figure
 from paper_figures.views import experiments
 
-OWN_CURVES = (*PAPER_EXPERIMENTS, MULTI_AGENT)
+OWN_CURVES = (*PAPER_EXPERIMENTS, MULTI_AGENT, HER_READINGS, ABLATIONS)
 """Experiments with their own learning-curve figure (no ``curves_<experiment>``)."""
 
 
@@ -55,6 +59,8 @@ def build_figures(results: Results, out: Path, verbose: bool = True) -> FigureLo
         ("fig3", lambda: fig3(results, out)),
         ("fig4", lambda: fig4(results, out)),
         ("fig5", lambda: fig5(results, out)),
+        (HER_READINGS, lambda: her_readings(results, out)),
+        (ABLATIONS, lambda: ablations(results, out)),
     ]
     for experiment in experiments(results):
         if experiment not in OWN_CURVES:  # Figs. 3 and 4 (b), multi_agent_curves

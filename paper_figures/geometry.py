@@ -1,7 +1,22 @@
-"""Geometry of a single-UAV trajectory document (``trajectories/<name>.json``): its actions,
-which steps turn, the turn phases and their heading changes. Used by the trajectory
-figures (:mod:`paper_figures.trajectories`) and the one-turn claim
-(:mod:`paper_figures.claims`), so both count the same turns.
+"""Geometry of a single-UAV episode: its actions, which steps turn, the turn phases and their
+heading changes. Used by the trajectory figures (:mod:`paper_figures.trajectories`), the
+one-turn claim on one episode (``trajectories/<name>.json``) and on every evaluation episode
+of a run (``rollouts/.../<label>.steps.csv.gz``, :mod:`paper_figures.population`), so all of
+them count the same turns.
+
+**Turning steps** (:func:`turning_steps`, on the headings of states ``0..L``):
+
+1. a step turns if it changes the heading by more than :data:`TURN_DEG` (a 'turn' action
+   with ~0 angular acceleration holds the heading: it is how a policy flies straight);
+2. a *held stretch* (maximal run of steps that do not turn by 1.) whose heading drifts by more
+   than :data:`TURN_DEG` from the heading at its start (at any state of the stretch) is a slow
+   turn: its steps from the first to the last one that changes the heading at all (by more
+   than :data:`~paper_figures.thresholds.TOLERANCE` rad) turn too. So 4.9 deg a step for 20
+   steps (98 deg) is a turn, not straight flight; a stretch that stays within 5 deg of where
+   it started is straight.
+
+A **turn phase** is a maximal run of consecutive turning steps (a slow turn right after a
+fast one is one phase).
 """
 
 from __future__ import annotations
@@ -11,9 +26,11 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from paper_figures.thresholds import TOLERANCE, above
+
 TURN_DEG = 5.0
-"""A step turns if it changes the heading by more than this; a 'turn' action with ~0 angular
-acceleration holds the heading (it is how a policy flies straight at constant speed)."""
+"""A step turns if it changes the heading by more than this (deg); a held stretch turns if
+its heading drifts by more than this from its start."""
 
 
 def actions(trajectory: dict[str, Any]) -> list[str]:
@@ -21,15 +38,40 @@ def actions(trajectory: dict[str, Any]) -> list[str]:
     return [str(s["action"]) for s in trajectory["steps"] if s.get("k") is not None]
 
 
+def headings(trajectory: dict[str, Any]) -> list[float]:
+    """Heading (rad) of each state ``0..L`` of a trajectory document."""
+    return [float(s["heading"]) for s in trajectory["steps"]]
+
+
+def _wrap(angle: float) -> float:
+    return math.remainder(angle, 2 * math.pi)
+
+
+def turning_steps(heads: Sequence[float]) -> list[bool]:
+    """Per step ``t = 0..L-1`` (between states ``t`` and ``t + 1``): does it turn (module
+    docstring, rules 1 and 2)?"""
+    changes = [_wrap(b - a) for a, b in itertools.pairwise(heads)]
+    flags = [above(math.degrees(abs(d)), TURN_DEG) for d in changes]
+    t = 0
+    while t < len(flags):
+        if flags[t]:
+            t += 1
+            continue
+        end = t
+        while end < len(flags) and not flags[end]:
+            end += 1  # held stretch: steps t..end-1, states t..end
+        drift = max(abs(_wrap(heads[s] - heads[t])) for s in range(t, end + 1))
+        if above(math.degrees(drift), TURN_DEG):
+            moving = [s for s in range(t, end) if abs(changes[s]) > TOLERANCE]
+            for s in range(moving[0], moving[-1] + 1) if moving else ():
+                flags[s] = True
+        t = end
+    return flags
+
+
 def turning(trajectory: dict[str, Any]) -> list[bool]:
-    """Per action step: does it change the heading by more than ``TURN_DEG``?"""
-    steps = trajectory["steps"]
-    limit = math.radians(TURN_DEG)
-    return [
-        abs(math.remainder(float(b["heading"]) - float(a["heading"]), 2 * math.pi)) > limit
-        for a, b in itertools.pairwise(steps)
-        if a.get("k") is not None
-    ]
+    """Per action step of a trajectory document: does it turn (:func:`turning_steps`)?"""
+    return turning_steps(headings(trajectory))
 
 
 def turn_phases(flags: Sequence[bool]) -> list[tuple[int, int]]:
@@ -45,12 +87,17 @@ def turn_phases(flags: Sequence[bool]) -> list[tuple[int, int]]:
     return phases
 
 
+def heading_phases(heads: Sequence[float]) -> list[tuple[int, int]]:
+    """The turn phases of an episode given the headings of its states ``0..L``."""
+    return turn_phases(turning_steps(heads))
+
+
 def heading_change(steps: Sequence[dict[str, Any]], start: int, length: int) -> float:
     """Signed heading change (rad, in [-pi, pi]) of the turn phase ``(start, length)``: from
     the heading at step ``start`` to the one after its last step."""
     before = float(steps[start]["heading"])
     after = float(steps[start + length]["heading"])
-    return math.remainder(after - before, 2 * math.pi)
+    return _wrap(after - before)
 
 
 def phase_span(start: int, length: int) -> str:

@@ -2,9 +2,12 @@
 
 Only files are read (data flow: docs/architecture.md section 1):
 ``runs/<experiment>/<env>/<label>/<hash>/`` folders with ``DONE`` (config.json,
-manifest.json, train.csv, eval.csv), ``reference/references.csv`` and
-``trajectories/*.json``. No env, algorithm or benchmark code is imported. Settings (HER's m,
-the number of UAVs, ...) come from config.json, never from run labels. The runs of one
+manifest.json, train.csv, eval.csv), ``reference/references.csv``, ``trajectories/*.json``
+and the index of ``rollouts/`` (files read by :mod:`paper_figures.files`). No env, algorithm
+or benchmark code is imported. Settings (HER's m and mode, the buffer size, the number of
+UAVs, ...) come from config.json, never from run labels; the whole config is kept as JSON text
+(``runs.config``) for the ablations' "what differs from defaults". eval.csv's
+``crash_rate`` / ``timeout_rate`` are optional (older stores lack them). The runs of one
 experiment are selected from the loaded :class:`Results` by :mod:`paper_figures.views`.
 
 A run is ``(experiment, env, label)``; its seeds may be spread over several job folders
@@ -36,6 +39,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from paper_figures.files import (
+    ResultsError,
+    RolloutIndex,
+    all_trajectories,
+    index_rollouts,
+    read_csv,
+    read_json,
+)
 from paper_figures.style import algo_name
 
 KEYS = ["experiment", "env", "label"]
@@ -53,17 +64,18 @@ EVAL_COLUMNS = [
     "mean_steps",
     "diverged",
 ]
-EVAL_MULTI_COLUMNS = ["team_success_rate", "collision_rate"]
-"""Extra eval.csv columns of multi-UAV jobs (NaN for the others)."""
+EVAL_OPTIONAL_COLUMNS = ["crash_rate", "timeout_rate", "team_success_rate", "collision_rate"]
+"""Optional eval.csv columns (NaN where a job lacks them): how the evaluation episodes ended
+(``success_rate + crash_rate + timeout_rate = 1``; older stores lack both) and the multi-UAV
+team success and collision rate."""
+PAPER_BUFFER = 50_000
+"""The paper's replay buffer size ("set to be 50000"), the code's default: the buffer size of
+a config.json without ``algo_config.buffer_size``."""
 MULTI_AGENT = "multi_agent"
 """The multi-UAV experiment."""
 MULTI_AGENT_ENVS = ("multi_uav_nav_v0",)
 """PettingZoo multi-UAV envs: no scripted controller, hence no row in references.csv."""
 REFERENCE_COLUMNS = ["env", "policy", "success_rate", "mean_steps", "mean_return", "episodes"]
-
-
-class ResultsError(Exception):
-    """The results root is missing, holds no finished job, or a file in it is malformed."""
 
 
 @dataclass(frozen=True)
@@ -73,21 +85,23 @@ class Results:
     root: Path
     runs: pd.DataFrame
     """One row per job folder: the run keys, name/display, algo, her_strategy, her_m,
-    n_agents (config env_options, NaN if absent), episodes, n_seeds, seeds, job, path, wall_s,
-    started, ended, host, cpu_count, torch_threads, commit, dirty, packages (JSON text),
-    copied_from, n_diverged."""
+    her_mode ("sample" / "store", "none" without HER), buffer_size, config (config.json as
+    canonical JSON text), n_agents (config env_options, NaN if absent), episodes, n_seeds,
+    seeds, job, path, wall_s, started, ended, host, cpu_count, torch_threads, commit, dirty,
+    packages (JSON text), copied_from, n_diverged."""
     train: pd.DataFrame
     """train.csv rows: run keys, name, display, job, seed, episode, return, success, length,
     team_success, collision_rate (the last two NaN for single-UAV jobs)."""
     eval: pd.DataFrame
     """eval.csv rows: run keys, name, display, job, seed, episode, success_rate, mean_return,
-    mean_steps, diverged, team_success_rate, collision_rate (the last two NaN for single-UAV
-    jobs)."""
+    mean_steps, diverged, crash_rate, timeout_rate (NaN in older stores), team_success_rate,
+    collision_rate (NaN for single-UAV jobs)."""
     seeds: pd.DataFrame
     """One row per run and seed: run keys, name, display, job, seed, diverged (bool: any eval
-    row flagged or the manifest lists it), final_episode, final_success, final_mean_steps,
-    final_team_success, final_collision_rate (NaN for single-UAV jobs), final_train_return
-    (mean of the seed's last 10 training episodes)."""
+    row flagged or the manifest lists it), final_episode, final_success, final_crash,
+    final_timeout (NaN without the eval columns), final_mean_steps, final_team_success,
+    final_collision_rate (NaN for single-UAV jobs), final_train_return (mean of the seed's
+    last 10 training episodes)."""
     references: pd.DataFrame | None
     """reference/references.csv (env, policy, success_rate, mean_steps, ...), or None."""
     trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -95,6 +109,9 @@ class Results:
     warnings: tuple[str, ...] = ()
     multi_trajectories: dict[str, dict[str, Any]] = field(default_factory=dict)
     """trajectories/<name>.json holding a ``uavs`` list (multi-UAV joint episodes), by name."""
+    rollouts: RolloutIndex = field(default_factory=dict)
+    """rollouts/<experiment>/<env-slug>/<label-slug>.{steps.csv.gz, episodes.csv} by folder
+    names and kind (read with :func:`paper_figures.files.read_rollout`)."""
 
 
 FINAL_RETURN_WINDOW = 10
@@ -106,38 +123,24 @@ def finished_jobs(root: Path) -> list[Path]:
     return sorted(p.parent for p in root.glob("runs/*/*/*/*/DONE"))
 
 
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        return json.loads(path.read_text())
-    except FileNotFoundError as err:
-        raise ResultsError(f"{path} is missing (the job folder has DONE)") from err
-    except json.JSONDecodeError as err:
-        raise ResultsError(f"{path} is not valid JSON: {err}") from err
-
-
-def _read_csv(path: Path, columns: list[str], optional: list[str] | None = None) -> pd.DataFrame:
-    """``columns`` (required) then ``optional`` (NaN where the file lacks them) of a CSV."""
-    if not path.is_file():
-        raise ResultsError(f"{path} is missing (the job folder has DONE)")
-    df = pd.read_csv(path)
-    missing = [c for c in columns if c not in df.columns]
-    if missing:
-        raise ResultsError(f"{path} lacks columns {missing} (has {list(df.columns)})")
-    df = df[columns + [c for c in optional or [] if c in df.columns]].copy()
-    for column in optional or []:
-        if column not in df.columns:
-            df[column] = np.nan
-        df[column] = df[column].astype(np.float64)
-    return df
-
-
-def _her(config: dict[str, Any]) -> tuple[str, float]:
+def _her(config: dict[str, Any]) -> tuple[str, float, str]:
+    """``(strategy, m, mode)`` of config.json ``algo_config.her``. A HER config without
+    ``mode`` predates the sample-time reading, when HER relabelled at store time: "store"."""
     her = (config.get("algo_config") or {}).get("her")
     if not isinstance(her, dict):
-        return "none", float("nan")
+        return "none", float("nan"), "none"
     strategy = str(her.get("strategy", "none"))
     m = her.get("m")
-    return strategy, float(m) if isinstance(m, int | float) else float("nan")
+    m = float(m) if isinstance(m, int | float) and not isinstance(m, bool) else float("nan")
+    if strategy == "none" or m == 0:
+        return strategy, m, "none"
+    return strategy, m, str(her.get("mode", "store"))
+
+
+def _buffer_size(config: dict[str, Any]) -> float:
+    size = (config.get("algo_config") or {}).get("buffer_size", PAPER_BUFFER)
+    ok = isinstance(size, int | float) and not isinstance(size, bool)
+    return float(size) if ok else float("nan")
 
 
 def _n_agents(config: dict[str, Any]) -> float:
@@ -159,16 +162,16 @@ def assign_display(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def _job_frames(folder: Path, root: Path) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame]:
-    config = _read_json(folder / "config.json")
-    manifest = _read_json(folder / "manifest.json")
+    config = read_json(folder / "config.json")
+    manifest = read_json(folder / "manifest.json")
     for key in ("experiment", "label", "env"):
         if key not in config:
             raise ResultsError(f"{folder / 'config.json'} has no {key!r}")
-    train = _read_csv(folder / "train.csv", TRAIN_COLUMNS, TRAIN_MULTI_COLUMNS)
-    ev = _read_csv(folder / "eval.csv", EVAL_COLUMNS, EVAL_MULTI_COLUMNS)
+    train = read_csv(folder / "train.csv", TRAIN_COLUMNS, TRAIN_MULTI_COLUMNS)
+    ev = read_csv(folder / "eval.csv", EVAL_COLUMNS, EVAL_OPTIONAL_COLUMNS)
     seeds = [int(s) for s in manifest.get("seeds", config.get("seeds", []))]
     flags = [bool(d) for d in manifest.get("diverged", [False] * len(seeds))]
-    strategy, m = _her(config)
+    strategy, m, mode = _her(config)
     git = manifest.get("git") or {}
     run = {
         "experiment": str(config["experiment"]),
@@ -177,6 +180,9 @@ def _job_frames(folder: Path, root: Path) -> tuple[dict[str, Any], pd.DataFrame,
         "algo": str(config.get("algo", "")),
         "her_strategy": strategy,
         "her_m": m,
+        "her_mode": mode,
+        "buffer_size": _buffer_size(config),
+        "config": json.dumps(config, sort_keys=True),
         "n_agents": _n_agents(config),
         "episodes": int((config.get("loop") or {}).get("episodes", -1)),
         "n_seeds": len(seeds),
@@ -215,6 +221,8 @@ def _seed_table(train: pd.DataFrame, ev: pd.DataFrame, runs: pd.DataFrame) -> pd
     seeds = pd.DataFrame(index=final.index)
     seeds["final_episode"] = final["episode"].astype(int)
     seeds["final_success"] = final["success_rate"].astype(float)
+    seeds["final_crash"] = final["crash_rate"].astype(float)
+    seeds["final_timeout"] = final["timeout_rate"].astype(float)
     seeds["final_mean_steps"] = final["mean_steps"].astype(float)
     seeds["final_team_success"] = final["team_success_rate"].astype(float)
     seeds["final_collision_rate"] = final["collision_rate"].astype(float)
@@ -300,6 +308,7 @@ def load_results(root: str | Path) -> Results:
         trajectories=single,
         warnings=tuple(warnings),
         multi_trajectories=multi,
+        rollouts=index_rollouts(root),
     )
 
 
@@ -308,7 +317,7 @@ def load_references(root: Path) -> pd.DataFrame | None:
     path = Path(root) / "reference" / "references.csv"
     if not path.is_file():
         return None
-    df = _read_csv(path, REFERENCE_COLUMNS)
+    df = read_csv(path, REFERENCE_COLUMNS)
     return df.sort_values(["env", "policy"], kind="mergesort").reset_index(drop=True)
 
 
@@ -318,61 +327,3 @@ def reference(refs: pd.DataFrame | None, env: str, policy: str, column: str) -> 
         return float("nan")
     row = refs[(refs["env"] == env) & (refs["policy"] == policy)]
     return float(row[column].iloc[0]) if len(row) else float("nan")
-
-
-TRAJECTORY_KEYS = ("env", "goal", "steps", "success")
-MULTI_TRAJECTORY_KEYS = ("env", "n_agents", "team_success", "uavs")
-UAV_KEYS = ("agent", "goal", "success", "collided", "steps")
-STEP_KEYS = ("x", "y", "heading", "k", "action")
-
-
-def _check_steps(path: Path, steps: Any, where: str = "") -> None:
-    if not isinstance(steps, list) or len(steps) < 1:
-        raise ResultsError(f"{path}{where} lacks a non-empty steps list")
-    for step in steps:
-        if not isinstance(step, dict) or not all(k in step for k in STEP_KEYS):
-            raise ResultsError(f"{path}{where}: a step lacks x, y, heading, k or action")
-
-
-def _is_multi(data: dict[str, Any]) -> bool:
-    return "uavs" in data
-
-
-Docs = dict[str, dict[str, Any]]
-
-
-def all_trajectories(root: Path, warnings: list[str] | None = None) -> tuple[Docs, Docs]:
-    """``(single-UAV, multi-UAV)`` trajectory documents of ``trajectories/*.json`` by file
-    stem, in sorted order. A file that is not valid JSON, lacks one of :data:`TRAJECTORY_KEYS`
-    (multi-UAV: :data:`MULTI_TRAJECTORY_KEYS`, a UAV :data:`UAV_KEYS`) or has a step lacking x,
-    y, heading, k or action is left out with a warning appended to ``warnings``."""
-    single: Docs = {}
-    multi: Docs = {}
-    for path in sorted((Path(root) / "trajectories").glob("*.json")):
-        try:
-            data = _read_json(path)
-            if not isinstance(data, dict):
-                raise ResultsError(f"{path} is not a JSON object")
-            if not _is_multi(data):
-                missing = [k for k in TRAJECTORY_KEYS if k not in data]
-                if missing:
-                    raise ResultsError(f"{path} lacks {missing}")
-                _check_steps(path, data["steps"])
-            else:
-                missing = [k for k in MULTI_TRAJECTORY_KEYS if k not in data]
-                uavs = data.get("uavs")
-                if missing or not isinstance(uavs, list) or len(uavs) < 1:
-                    raise ResultsError(f"{path} lacks {missing or ['a non-empty uavs list']}")
-                for j, uav in enumerate(uavs):
-                    lacks = [k for k in UAV_KEYS if k not in uav] if isinstance(uav, dict) else []
-                    if not isinstance(uav, dict):
-                        raise ResultsError(f"{path}: uavs[{j}] is not an object")
-                    if lacks:
-                        raise ResultsError(f"{path}: uavs[{j}] lacks {lacks}")
-                    _check_steps(path, uav["steps"], f" uavs[{j}]")
-        except ResultsError as err:
-            if warnings is not None:
-                warnings.append(f"trajectory ignored: {err}")
-            continue
-        (multi if _is_multi(data) else single)[path.stem] = data
-    return single, multi

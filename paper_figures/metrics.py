@@ -13,8 +13,10 @@ Conventions (used everywhere):
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -22,6 +24,7 @@ import pandas as pd
 from paper_figures import stats
 from paper_figures.load import KEYS, MULTI_AGENT_ENVS, reference
 from paper_figures.style import label_key
+from paper_figures.thresholds import episodes_to_threshold
 from paper_figures.views import View
 
 BOOTSTRAP_SEED = 0
@@ -88,6 +91,9 @@ class RunStats:
     diverged: int
     final_mean: float
     final_std: float
+    final_crash: float
+    """Mean over seeds of the final evaluation's crash rate (NaN without the column)."""
+    final_timeout: float
     iqm: float
     iqm_low: float
     iqm_high: float
@@ -113,13 +119,11 @@ def run_stats(view: View, env: str, label: str, refs: pd.DataFrame | None) -> Ru
         iqm, lo, hi = stats.stratified_bootstrap_ci_named(final[:, None], "iqm", rng(), REPS)
         _, mlo, mhi = stats.stratified_bootstrap_ci_named(final[:, None], "mean", rng(), REPS)
         curve = eval_curve(view, env, label)
-        to90 = stats.episodes_to_threshold(curve["episode"], curve["mean"], THRESHOLD)
+        to90 = episodes_to_threshold(curve["episode"], curve["mean"], THRESHOLD)
         ret = float(ok["final_train_return"].mean())
     else:
         mean = std = iqm = lo = hi = mlo = mhi = to90 = ret = nan
-    steps = ok["final_mean_steps"].to_numpy(dtype=np.float64)
-    steps = steps[np.isfinite(steps)]
-    mean_steps = float(steps.mean()) if steps.size else nan
+    mean_steps = _finite_mean(ok["final_mean_steps"])
     scripted = reference(refs, env, "scripted", "mean_steps")
     ratio = mean_steps / scripted if math.isfinite(scripted) and scripted > 0 else nan
     wall = (runs["wall_s"] / runs["n_seeds"].clip(lower=1)).to_numpy(dtype=np.float64)
@@ -134,6 +138,8 @@ def run_stats(view: View, env: str, label: str, refs: pd.DataFrame | None) -> Ru
         diverged=int(seeds["diverged"].astype(bool).sum()),
         final_mean=mean,
         final_std=std,
+        final_crash=_finite_mean(ok["final_crash"]),
+        final_timeout=_finite_mean(ok["final_timeout"]),
         iqm=iqm,
         iqm_low=lo,
         iqm_high=hi,
@@ -146,6 +152,18 @@ def run_stats(view: View, env: str, label: str, refs: pd.DataFrame | None) -> Ru
         steps_ratio=ratio,
         wall_per_seed=float(wall.mean()) if wall.size else nan,
     )
+
+
+def _finite_mean(column: pd.Series) -> float:
+    values = column.to_numpy(dtype=np.float64)
+    values = values[np.isfinite(values)]
+    return float(values.mean()) if values.size else float("nan")
+
+
+def has_outcomes(view: View, env: str, labels: list[str]) -> bool:
+    """Do the eval.csv files of these runs have ``crash_rate`` and ``timeout_rate``?"""
+    ev = view.eval[(view.eval["env"] == env) & view.eval["label"].isin(labels)]
+    return bool(ev["crash_rate"].notna().any() and ev["timeout_rate"].notna().any())
 
 
 def all_run_stats(view: View, refs: pd.DataFrame | None) -> list[RunStats]:
@@ -313,6 +331,24 @@ def her_m(view: View, env: str, label: str) -> float:
     """The run's HER m (relabelled goals per transition): config.json
     ``algo_config.her.m`` (never read from the label), NaN if it has no HER config."""
     return _setting(view, env, label, "her_m")
+
+
+def her_mode(view: View, env: str, label: str) -> str:
+    """The run's HER reading: config.json ``algo_config.her.mode`` ("sample" / "store"; a
+    HER config without mode predates the sample-time reading: "store"), "none" without HER."""
+    modes = sorted(set(run_rows(view.runs, env, label)["her_mode"].astype(str)))
+    return modes[0] if len(modes) == 1 else "/".join(modes)
+
+
+def buffer_size(view: View, env: str, label: str) -> float:
+    """The run's replay buffer size: config.json ``algo_config.buffer_size`` (default 50,000)."""
+    return _setting(view, env, label, "buffer_size")
+
+
+def run_config(view: View, env: str, label: str) -> dict[str, Any]:
+    """The config.json of the run's first job (its jobs differ only in their seeds)."""
+    rows = run_rows(view.runs, env, label).sort_values("job")
+    return json.loads(str(rows["config"].iloc[0]))
 
 
 def _setting(view: View, env: str, label: str, column: str) -> float:

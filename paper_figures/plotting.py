@@ -85,9 +85,17 @@ def episode_axis(ax: Axes) -> None:
     ax.xaxis.set_major_locator(MaxNLocator(nbins=5, integer=True))
 
 
-def success_axes(ax: Axes) -> None:
+RATE_LABELS = {
+    "success_rate": style.EVAL_SUCCESS,
+    "crash_rate": style.EVAL_CRASH,
+    "timeout_rate": style.EVAL_TIMEOUT,
+}
+"""Y axis label of each eval.csv rate column."""
+
+
+def success_axes(ax: Axes, column: str = "success_rate") -> None:
     episode_axis(ax)
-    ax.set_ylabel(style.EVAL_SUCCESS)
+    ax.set_ylabel(RATE_LABELS[column])
     ax.set_ylim(-0.02, 1.02)
 
 
@@ -104,10 +112,16 @@ def diverged_note(view: View) -> str:
 
 
 def plot_success(
-    ax: Axes, view: View, env: str, labels: list[str], diverged_in_legend: bool = True
+    ax: Axes,
+    view: View,
+    env: str,
+    labels: list[str],
+    diverged_in_legend: bool = True,
+    column: str = "success_rate",
 ) -> None:
+    """Mean +- std of eval ``column`` (success, crash or timeout rate) of each run."""
     for label in labels:
-        curve = metrics.eval_curve(view, env, label)
+        curve = metrics.eval_curve(view, env, label, column)
         if curve.empty:
             continue
         band(
@@ -120,7 +134,7 @@ def plot_success(
             legend_label(view, env, label) if diverged_in_legend else display_name(view, label),
             clip=(0.0, 1.0),
         )
-    success_axes(ax)
+    success_axes(ax, column)
 
 
 def plot_return(ax: Axes, view: View, env: str, labels: list[str], max_episode: int) -> None:

@@ -2,7 +2,9 @@
 ``<!-- NAME:start -->`` and ``<!-- NAME:end -->`` with tables generated from a results root
 (``python -m paper_figures readme``, run by ``make reproduce``). Sections:
 
-- ``claims``: ``tables/claims.md`` without its title (claim, measured, verdict columns);
+- ``claims``: ``tables/claims.csv`` as a table of claim, reading, measure, measured, verdict;
+- ``why``: ``tables/why.md`` without its title (why each claim does or does not reproduce,
+  generated from the computed claims and ablations, :mod:`paper_figures.why`);
 - ``summary``: final success mean ± std per run, one column per env (never multi_agent);
 - ``multi_agent``: ``tables/multi_agent.md`` without its title (team / individual success,
   collision rate per run), or a note that there are no multi-UAV results yet;
@@ -17,7 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
-SECTIONS = ("claims", "summary", "multi_agent", "reproduce")
+SECTIONS = ("claims", "why", "summary", "multi_agent", "reproduce")
 SUMMARY_EXPERIMENTS = ("fig3", "fig4", "baselines")
 """Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``);
 if none of them has results, every experiment but ``multi_agent`` is shown."""
@@ -29,16 +31,34 @@ MULTI_AGENT = "multi_agent"
 
 
 def claims_section(root: Path) -> str:
-    df = pd.read_csv(root / "tables" / "claims.csv", dtype=str)
-    lines = ["| # | claim | measured | verdict |", "| --- | --- | --- | --- |"]
+    df = pd.read_csv(root / "tables" / "claims.csv", dtype=str, keep_default_na=False)
+    lines = [
+        "| # | claim | reading | measure | measured | verdict |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
     for _, r in df.iterrows():
-        cells = [r["id"], r["claim"], r["measured"], f"**{r['verdict']}**"]
+        cells = [r["id"], r["claim"], r["reading"], r["measure"], r["measured"]]
+        cells.append(f"**{r['verdict']}**")
         lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
     lines.append("")
     lines.append(
         "Rules that decide each verdict: [results/tables/claims.md](results/tables/claims.md)."
     )
     return "\n".join(lines)
+
+
+def _without_title(path: Path) -> str:
+    lines = path.read_text().splitlines()
+    if lines and lines[0].startswith("# "):
+        lines = lines[1:]
+    return "\n".join(lines).strip("\n")
+
+
+def why_section(root: Path) -> str:
+    path = root / "tables" / "why.md"
+    if not path.is_file():
+        return "No `tables/why.md` yet (run `python -m paper_figures tables`)."
+    return _without_title(path)
 
 
 def summary_section(root: Path) -> str:
@@ -66,11 +86,8 @@ def multi_agent_section(root: Path) -> str:
     path = root / "tables" / "multi_agent.md"
     if not path.is_file():
         return "No `multi_agent` results yet (no finished multi-UAV jobs)."
-    lines = path.read_text().splitlines()
-    if lines and lines[0].startswith("# "):
-        lines = lines[1:]
-    body = "\n".join(lines).strip("\n")
-    return body + "\n\nAs a file: [results/tables/multi_agent.md](results/tables/multi_agent.md)."
+    link = "[results/tables/multi_agent.md](results/tables/multi_agent.md)"
+    return _without_title(path) + f"\n\nAs a file: {link}."
 
 
 def reproduce_section(root: Path) -> str:
@@ -109,6 +126,7 @@ def update_readme(root: str | Path, readme: str | Path = "README.md") -> list[st
     text = readme.read_text()
     makers = {
         "claims": claims_section,
+        "why": why_section,
         "summary": summary_section,
         "multi_agent": multi_agent_section,
         "reproduce": reproduce_section,

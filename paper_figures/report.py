@@ -1,6 +1,7 @@
 """``<results>/report.md``: provenance (manifest summary), the figures of the output folder
 (with their captions from ``figures.json``), a Multi-UAV section (the ``multi_agent_*``
-figures and the multi_agent table), and the summary and claims tables.
+figures and the multi_agent table), the summary and claims tables, why each claim does or
+does not reproduce, and the ablations table.
 
 The figures are linked by paths relative to the report, so the report renders wherever the
 results root and the figure folder sit relative to each other. The tables are (re)written
@@ -15,7 +16,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from paper_figures.claims import claims
+from paper_figures.ablations import ablation_rows, ablations_markdown, holds_under
+from paper_figures.claims import claims, claims_markdown
 from paper_figures.formatting import env_name, fmt, markdown_table
 from paper_figures.load import Results
 from paper_figures.multi_uav_table import multi_markdown
@@ -27,11 +29,14 @@ from paper_figures.summary_table import (
 )
 from paper_figures.tables import write_tables
 from paper_figures.views import experiments, multi_agent_missing
+from paper_figures.why import TITLE, why_markdown
 
 FIGURE_ORDER = (
     "fig3",
     "fig4",
     "fig5",
+    "her_readings",
+    "ablations",
     "curves_",
     "aggregate_",
     "trajectories_",
@@ -188,7 +193,9 @@ def build_report(results: Results, figures_dir: Path, path: Path | None = None) 
     """Write the tables and ``report.md`` (default ``<results>/report.md``)."""
     path = Path(path) if path is not None else results.root / "report.md"
     write_tables(results)
-    claim_rows = [c.row() for c in claims(results)]
+    ablations = ablation_rows(results)
+    claim_rows = claims(results, holds_under(ablations))
+    ablation_text = ablations_markdown(ablations) if ablations else "No ablations runs.\n"
     parts = [
         "# PAMDP-Bench: reproduction report",
         "",
@@ -206,7 +213,13 @@ def build_report(results: Results, figures_dir: Path, path: Path | None = None) 
         "",
         "## Claims",
         "",
-        markdown_table(["#", "claim", "paper", "rule", "measured", "verdict"], claim_rows),
+        claims_markdown(claim_rows),
+        f"## {TITLE}",
+        "",
+        why_markdown(results, claim_rows, ablations),
+        "## Ablations",
+        "",
+        ablation_text,
     ]
     text = "\n".join(parts).rstrip("\n") + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)

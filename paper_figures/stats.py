@@ -12,6 +12,8 @@ The definitions follow ``rliable`` (``rliable.metrics`` / ``rliable.library``):
   task (column) are resampled with replacement independently of the other tasks;
 - probability of improvement is the Mann-Whitney ``U / (n_x n_y)`` per task (ties count 1/2),
   averaged over tasks; performance profiles are run-score distributions (strict ``>``).
+- a difference of two runs' means has a paired or an unpaired percentile interval.
+  (Where a learning curve crosses a threshold: :mod:`paper_figures.thresholds`.)
 
 All randomness comes from a ``numpy.random.Generator`` argument; nothing uses the global RNG.
 Every bootstrap draws its resampling indices with :func:`bootstrap_indices` (one call of
@@ -363,46 +365,37 @@ def performance_profile_ci(
     return performance_profile(x, t), low, high
 
 
-# ------------------------------------------------------------------------ learning curves
-def _curve(episodes: np.ndarray, values: np.ndarray, threshold: float) -> tuple[np.ndarray, ...]:
-    e = np.asarray(episodes, dtype=np.float64)
-    v = np.asarray(values, dtype=np.float64)
-    if e.ndim != 1 or v.ndim != 1 or e.shape != v.shape:
-        raise ValueError(
-            f"episodes and values must be 1-D of equal length, got shapes {e.shape} and {v.shape}"
-        )
-    e = _finite_array(e, "episodes")
-    v = _finite_array(v, "values")
-    if (np.diff(e) <= 0).any():
-        raise ValueError("episodes must be strictly increasing")
-    if not np.isfinite(threshold):
-        raise ValueError(f"threshold must be finite, got {threshold!r}")
-    return e, v
+# ------------------------------------------------------------------ difference of two runs
+def paired_difference_ci(
+    x: np.ndarray,
+    y: np.ndarray,
+    rng: np.random.Generator,
+    reps: int = 2000,
+    confidence: float = 0.95,
+) -> tuple[float, float, float]:
+    """``(point, low, high)`` of ``mean(x - y)`` for scores paired by seed (``x[i]`` and
+    ``y[i]`` are the same seed): the per-seed differences are resampled with replacement
+    (:func:`stratified_bootstrap_ci_named` of ``x - y`` as one task)."""
+    xs = _finite_array(x, "x").reshape(-1)
+    ys = _finite_array(y, "y").reshape(-1)
+    if xs.shape != ys.shape:
+        raise ValueError(f"paired scores need equal lengths, got {xs.size} and {ys.size}")
+    return stratified_bootstrap_ci_named((xs - ys)[:, None], "mean", rng, reps, confidence)
 
 
-def episodes_to_threshold(episodes: np.ndarray, values: np.ndarray, threshold: float) -> float:
-    """The first of the (strictly increasing) ``episodes`` at which the curve ``values``
-    (evaluated there) is ``>= threshold``; NaN if it never is ("not reached").
-
-    Only the evaluation points are looked at (no interpolation between them), so the result
-    is one of ``episodes`` and its resolution is the evaluation interval.
-    """
-    e, v = _curve(episodes, values, threshold)
-    hit = np.flatnonzero(v >= threshold)
-    return float(e[hit[0]]) if hit.size else float("nan")
-
-
-def first_sustained(episodes: np.ndarray, values: np.ndarray, threshold: float) -> float:
-    """The first of ``episodes`` from which on (inclusive) every later evaluation is ``>=
-    threshold``, i.e. where the final run of evaluations at or above it starts; NaN if the
-    last evaluation is below ``threshold``.
-
-    "Never drops below again" can only mean within the recorded curve: a curve that first
-    reaches the threshold at its last evaluation returns that last episode.
-    """
-    e, v = _curve(episodes, values, threshold)
-    below = np.flatnonzero(v < threshold)
-    if below.size == 0:
-        return float(e[0])
-    last_below = int(below[-1])
-    return float(e[last_below + 1]) if last_below + 1 < e.size else float("nan")
+def unpaired_difference_ci(
+    x: np.ndarray,
+    y: np.ndarray,
+    rng: np.random.Generator,
+    reps: int = 2000,
+    confidence: float = 0.95,
+) -> tuple[float, float, float]:
+    """``(point, low, high)`` of ``mean(x) - mean(y)`` for independent samples: a stratified
+    bootstrap with each sample its own stratum (x's runs resampled first, then y's)."""
+    xm = _score_matrix(np.asarray(x, dtype=np.float64).reshape(-1, 1), "x")
+    ym = _score_matrix(np.asarray(y, dtype=np.float64).reshape(-1, 1), "y")
+    _check_bootstrap_args(reps, confidence)
+    xs = resample(xm, bootstrap_indices(rng, xm.shape[0], 1, reps)).mean(axis=(1, 2))
+    ys = resample(ym, bootstrap_indices(rng, ym.shape[0], 1, reps)).mean(axis=(1, 2))
+    low, high = percentile_interval(xs - ys, confidence)
+    return float(xm.mean() - ym.mean()), float(low), float(high)

@@ -131,6 +131,8 @@ SAVE_METADATA: dict[str, dict[str, None]] = {
 TRAIN_EPISODE = "training episode"
 RETURN = "return per episode"
 EVAL_SUCCESS = "evaluation success rate"
+EVAL_CRASH = "evaluation crash rate"
+EVAL_TIMEOUT = "evaluation timeout rate"
 INDIVIDUAL_SUCCESS = "individual success rate"
 TEAM_SUCCESS = "team success rate"
 COLLISION_RATE = "collision rate"
@@ -147,6 +149,18 @@ _FALLBACK = (
     OKABE_ITO["black"],
     OKABE_ITO["yellow"],
 )
+
+
+def m_colour(m: float) -> str:
+    """Colour of a run with HER m (Fig. 4's colours; other m a palette colour)."""
+    name = f"HER-PDQN m={int(m)}" if m == m else "HER-PDQN"
+    return ALGO_COLOURS.get(name) or colour(name)
+
+
+def palette(i: int) -> str:
+    """The ``i``-th colour of the fixed palette without black (black marks a reference)."""
+    colours = [c for c in _FALLBACK if c != OKABE_ITO["black"]] + [GREY]
+    return colours[i % len(colours)]
 
 
 def algo_name(label: str) -> str:

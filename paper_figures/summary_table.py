@@ -1,13 +1,15 @@
-"""The summary table: ``<results>/tables/summary.{md,csv,tex}``, one row per experiment x
-env x run.
+"""The summary table: ``<results>/tables/summary.{md,csv,tex}``, one row per experiment x env x
+run.
 
 Columns: seeds, diverged seeds, final evaluation success mean +- std (ddof = 0, non-diverged
-seeds), its IQM with a 95 % stratified-bootstrap interval (2000 resamples), episodes until the
-mean curve first reaches 90 % success, final training return (mean of each seed's last 10
-training episodes, mean over seeds), mean steps to goal at the final evaluation and its ratio
-to the scripted controller's, and wall time per seed (manifest ``wall_s`` / seeds in the job,
-averaged over the run's jobs). Multi-UAV runs appear with their individual success as the
-final success and ``-`` as the steps ratio (there is no scripted multi-UAV controller).
+seeds), how the final evaluation episodes ended (mean success / crash / timeout rates, when
+eval.csv has them), its IQM with a 95 % stratified-bootstrap interval (2000 resamples),
+episodes until the mean curve first reaches 90 % success, final training return (mean of
+each seed's last 10 training episodes, mean over seeds), mean steps to goal at the final
+evaluation and its ratio to the scripted controller's, and wall time per seed (manifest
+``wall_s`` / seeds in the job, averaged over the run's jobs). Multi-UAV runs appear with
+their individual success as the final success and ``-`` as the steps ratio (there is no
+scripted multi-UAV controller).
 
 Rows are sorted (experiment, env, then the label order of
 :func:`paper_figures.style.label_key`); numbers are written by
@@ -43,6 +45,8 @@ SUMMARY_COLUMNS = [
     "diverged",
     "final_success_mean",
     "final_success_std",
+    "final_crash_mean",
+    "final_timeout_mean",
     "final_success_iqm",
     "iqm_ci_low",
     "iqm_ci_high",
@@ -81,6 +85,8 @@ def summary_csv_rows(stats_list: Sequence[RunStats]) -> list[list[str]]:
                 str(s.diverged),
                 fmt(s.final_mean, 4, ""),
                 fmt(s.final_std, 4, ""),
+                fmt(s.final_crash, 4, ""),
+                fmt(s.final_timeout, 4, ""),
                 fmt(s.iqm, 4, ""),
                 fmt(s.iqm_low, 4, ""),
                 fmt(s.iqm_high, 4, ""),
@@ -103,6 +109,7 @@ SUMMARY_HEADER = [
     "seeds",
     "diverged",
     "final success (mean ± std)",
+    "end: success / crash / timeout",
     "IQM [95% CI]",
     "episodes to 90%",
     "final return",
@@ -129,6 +136,7 @@ def summary_display_rows(stats_list: Sequence[RunStats]) -> list[list[str]]:
                 str(s.seeds),
                 str(s.diverged),
                 f"{fmt(s.final_mean, 3)} ± {fmt(s.final_std, 3)}" if alive else "n/a",
+                outcome_cell(s) if alive else "n/a",
                 f"{fmt(s.iqm, 3)} [{fmt(s.iqm_low, 3)}, {fmt(s.iqm_high, 3)}]" if alive else "n/a",
                 fmt_episode(s.episodes_to_90) if alive else "n/a",
                 fmt(s.final_train_return, 1),
@@ -139,9 +147,19 @@ def summary_display_rows(stats_list: Sequence[RunStats]) -> list[list[str]]:
     return rows
 
 
+def outcome_cell(s: RunStats) -> str:
+    """``"0.950 / 0.025 / 0.025"``: mean final success, crash and timeout rates; ``"-"`` if
+    eval.csv lacks the crash and timeout columns (older stores)."""
+    if not (math.isfinite(s.final_crash) and math.isfinite(s.final_timeout)):
+        return NO_REFERENCE
+    return " / ".join(fmt(x, 3) for x in (s.final_mean, s.final_crash, s.final_timeout))
+
+
 SUMMARY_NOTES = (
     "Final success: the last evaluation's success rate per seed (greedy policy, fixed "
     "evaluation goals); mean ± population std (ddof = 0) over the non-diverged seeds. "
+    "End: mean final success / crash / timeout rates, how the final evaluation's episodes "
+    "ended (they sum to 1; '-' where eval.csv lacks crash_rate and timeout_rate). "
     "IQM [95% CI]: interquartile mean of those scores with a stratified-bootstrap percentile "
     f"interval ({metrics.REPS} resamples, np.random.default_rng({metrics.BOOTSTRAP_SEED}) "
     "per interval). Episodes to 90%: first evaluation at which the mean success over seeds is "
@@ -186,11 +204,11 @@ def summary_tex(stats_list: Sequence[RunStats]) -> str:
         cells = [tex_escape(c) for c in row[:3]] + row[4:6]
         cells += [
             row[6].replace("±", r"$\pm$"),
-            row[7],
-            tex_escape(row[8]),
-            row[9],
-            row[10].replace("×", r"$\times$"),
-            row[11],
+            row[8],
+            tex_escape(row[9]),
+            row[10],
+            row[11].replace("×", r"$\times$"),
+            row[12],
         ]
         lines.append(" & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}", r"\end{table*}"]

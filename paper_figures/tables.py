@@ -3,8 +3,11 @@ tables``):
 
 - ``summary.{md,csv,tex}``: :mod:`paper_figures.summary_table`;
 - ``claims.{md,csv}``: :mod:`paper_figures.claims`;
+- ``ablations.{md,csv}``: :mod:`paper_figures.ablations`, only if experiment ``ablations``
+  has finished jobs (see :func:`paper_figures.ablations.missing`);
+- ``why.md``: :mod:`paper_figures.why` (why each claim does or does not reproduce);
 - ``multi_agent.{md,csv}``: :mod:`paper_figures.multi_uav_table`, only if experiment
-  ``multi_agent`` has finished jobs (see :func:`paper_figures.load.multi_agent_missing`).
+  ``multi_agent`` has finished jobs (see :func:`paper_figures.views.multi_agent_missing`).
 
 Deterministic: rows are sorted, floats are written with fixed decimals (``-0`` as ``0``),
 bootstraps use ``np.random.default_rng(0)`` afresh for every interval
@@ -16,18 +19,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from paper_figures.claims import write_claims
+from paper_figures.ablations import ablation_rows, holds_under, write_ablations
+from paper_figures.claims import claims, write_claims
 from paper_figures.load import Results
 from paper_figures.multi_uav_table import write_multi_agent
 from paper_figures.summary_table import write_summary
+from paper_figures.why import write_why
 
 
 def write_tables(results: Results, out_dir: Path | None = None) -> list[Path]:
-    """Write summary and claims tables, and the multi-UAV table if experiment ``multi_agent``
-    has results, into ``out_dir`` (default ``<results>/tables``)."""
+    """Write every table the results allow into ``out_dir`` (default ``<results>/tables``)."""
     out_dir = Path(out_dir) if out_dir is not None else results.root / "tables"
+    ablations = ablation_rows(results)
+    rows = claims(results, holds_under(ablations))
     return (
         write_summary(results, out_dir)
-        + write_claims(results, out_dir)
+        + write_claims(results, out_dir, rows)
+        + write_ablations(results, out_dir, ablations)
+        + write_why(results, out_dir, rows, ablations)
         + write_multi_agent(results, out_dir)
     )

@@ -21,7 +21,7 @@ from matplotlib.patches import Arc, Circle, Rectangle
 
 from paper_figures import style
 from paper_figures.formatting import env_name
-from paper_figures.geometry import heading_change, phase_span, turn_phases, turning
+from paper_figures.geometry import TURN_DEG, heading_change, phase_span, turn_phases, turning
 from paper_figures.load import Results
 from paper_figures.plotting import Skip, require_run, styled
 
@@ -178,8 +178,10 @@ def _trajectory_caption(doc: dict[str, Any]) -> str:
         f"{len(acts)} steps, {'goal reached' if doc.get('success') else 'goal not reached'}; "
         f"{n_turn} turn and {len(acts) - n_turn} forward actions. Blue: trajectory; green: "
         "heading at each step; orange dots: turn actions; orange arcs: the heading change of each "
-        "turn phase (maximal run of consecutive turn actions), numbered and listed with its "
-        "steps and angle in degrees; square: start; dashed circle: target area."
+        "turn phase (maximal run of turning steps: steps that change the heading by more than "
+        f"{TURN_DEG:g} deg, or a slow turn of smaller steps drifting more than {TURN_DEG:g} deg), "
+        "numbered and listed with its steps and angle in degrees; square: start; dashed "
+        "circle: target area."
     )
 
 

@@ -2,12 +2,15 @@
 
 The layout is the one ``benchmark`` writes (docs/results.md): ``runs/<experiment>/<env>/
 <label>/<hash>/{config.json, manifest.json, train.csv, eval.csv, timing.csv, DONE}``,
-``reference/references.csv`` and ``trajectories/<name>.json``. Nothing here is used by the
-figure or table commands: they only ever read what a results root holds.
+``reference/references.csv``, ``trajectories/<name>.json`` and the rollout files of
+``benchmark rollouts`` (``rollouts/<experiment>/<env-slug>/<label-slug>.steps.csv.gz`` and
+``.episodes.csv``). Nothing here is used by the figure or table commands: they only ever read
+what a results root holds.
 """
 
 from __future__ import annotations
 
+import gzip
 import hashlib
 import json
 import math
@@ -54,7 +57,9 @@ def write_job(
     episodes: int = 20,
     eval_every: int = 10,
     algo: str = "pdqn",
-    her: tuple[str, int] | None = ("future", 4),
+    her: tuple[Any, ...] | None = ("future", 4),
+    algo_params: dict[str, Any] | None = None,
+    crash: Curve | None = None,
     diverged: Iterable[int] = (),
     wall_s: float = 10.0,
     started: str = "2026-01-01T00:00:00+00:00",
@@ -73,7 +78,13 @@ def write_job(
     With ``team`` (and ``collision``, default 0) the job has the multi-UAV format: eval.csv
     adds ``team_success_rate`` and ``collision_rate`` (``team(seed, episode)``,
     ``collision(seed, episode)``), train.csv adds ``team_success`` and ``collision_rate``
-    (the same curves at the training episode)."""
+    (the same curves at the training episode).
+
+    ``her`` is ``(strategy, m)`` (mode "sample", the default), ``(strategy, m, mode)``, or
+    ``(strategy, m, None)`` for a config without mode (an older store); ``algo_params`` are
+    further ``algo_config`` entries (e.g. ``buffer_size``). With ``crash(seed, episode)``
+    eval.csv has ``crash_rate`` and ``timeout_rate = 1 - success - crash`` after
+    ``success_rate`` (without it, the older format that lacks both)."""
     returns = returns or (lambda s, e: -100.0)
     steps = steps or (lambda s, e: float("nan"))
     multi = team is not None
@@ -87,7 +98,7 @@ def write_job(
         "env": env,
         "env_options": dict(env_options or {}),
         "algo": algo,
-        "algo_config": {"her": {"strategy": her[0], "m": her[1]}} if her else {},
+        "algo_config": {**_her_config(her), **(algo_params or {})},
         "loop": {"episodes": episodes, "eval_every": eval_every},
         "seeds": seeds,
     }
@@ -116,16 +127,23 @@ def write_job(
         ]
     else:
         rows = ["member,seed,episode,success_rate,mean_return,mean_steps,diverged"]
+    if crash is not None:
+        rows[0] = rows[0].replace("success_rate,", "success_rate,crash_rate,timeout_rate,")
     for member, seed in enumerate(seeds):
         for ep in points:
             flag = int(seed in diverged and ep == points[-1])
             sr = float(success(seed, ep))
+            if crash is not None:
+                c = float(crash(seed, ep))
+                sr_text = f"{_num(sr)},{_num(c)},{_num(1.0 - sr - c)}"
+            else:
+                sr_text = _num(sr)
             extra = ""
             if multi:
                 assert team is not None
                 extra = f"{_num(float(team(seed, ep)))},{_num(float(collision(seed, ep)))},"
             rows.append(
-                f"{member},{seed},{ep},{_num(sr)},{extra}{_num(-100.0 * (1 - sr))},"
+                f"{member},{seed},{ep},{sr_text},{extra}{_num(-100.0 * (1 - sr))},"
                 f"{_num(float(steps(seed, ep)))},{flag}"
             )
     (folder / "eval.csv").write_text("\n".join(rows) + "\n")
@@ -152,6 +170,13 @@ def write_job(
     if done:
         (folder / "DONE").write_text("")
     return folder
+
+
+def _her_config(her: tuple[Any, ...] | None) -> dict[str, Any]:
+    if not her:
+        return {}
+    mode = her[2] if len(her) > 2 else "sample"
+    return {"her": {"strategy": her[0], "m": her[1], **({"mode": mode} if mode else {})}}
 
 
 def write_references(root: Path, rows: Iterable[tuple[str, str, float, float]]) -> Path:
@@ -294,17 +319,101 @@ def write_trajectory(root: Path, doc: dict[str, Any]) -> Path:
     return path
 
 
+EPISODE_TYPES: dict[str, tuple[list[tuple[str, float]], str]] = {
+    # A: one turn at t=0 (-0.8 rad, -45.8 deg), then 10 forward actions at full power
+    "A": ([("turn", -0.8)] + [("forward", 1.0)] * 10, "success"),
+    # B: a zigzag: turns at t=0, 2, 4 (-45.8, +11.5, +11.5 deg): 3 turn phases, 7 forward
+    "B": (
+        [("turn", -0.8), ("forward", 1.0), ("turn", 0.2), ("forward", 1.0), ("turn", 0.2)]
+        + [("forward", 1.0)] * 5,
+        "success",
+    ),
+    # C: a turn at t=0, then a slow turn of 4.9 deg a step over t=2..21 (98 deg): each step is
+    # below 5 deg, the stretch drifts far beyond it: 2 turn phases (one rule: straight, one turn)
+    "C": (
+        [("turn", -0.8), ("forward", 1.0), ("turn", math.radians(4.9))]
+        + [("turn", 0.0)] * 19
+        + [("forward", 1.0)] * 3,
+        "success",
+    ),
+    # D: never turns, 6 forward actions at half power, times out
+    "D": ([("forward", 0.5)] * 6, "timeout"),
+    # E: one turn (0.5 rad, 28.6 deg), then 5 forward actions at full power, crashes
+    "E": ([("turn", 0.5)] + [("forward", 1.0)] * 5, "crash"),
+}
+"""Evaluation episodes of the synthetic steps files, by letter: (actions, outcome). Turn
+phases: A 1, B 3, C 2, D 0, E 1; one turn then straight (one-episode rule): A only."""
+
+
+def _rollout_path(root: Path, experiment: str, env: str, label: str, suffix: str) -> Path:
+    path = root / "rollouts" / experiment / env_slug(env) / f"{slug(label)}{suffix}"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def write_steps(
+    root: Path, experiment: str, env: str, label: str, seeds: Sequence[int], types: str
+) -> Path:
+    """``<label-slug>.steps.csv.gz``: every seed flies goal ``j`` as episode type
+    ``types[j]`` (:data:`EPISODE_TYPES`) with the v0 kinematics of :func:`make_trajectory`."""
+    lines = ["seed,goal,t,x,y,heading,k,param,outcome"]
+    for seed in seeds:
+        for goal, letter in enumerate(types):
+            acts, outcome = EPISODE_TYPES[letter]
+            for step in _fly(acts, 0.0, 0.0, math.pi / 2):
+                k = -1 if step["k"] is None else step["k"]
+                param = "" if step["param"] is None else repr(step["param"])
+                lines.append(
+                    f"{seed},{goal},{step['t']},{step['x']!r},{step['y']!r},{step['heading']!r},"
+                    f"{k},{param},{outcome}"
+                )
+    path = _rollout_path(root, experiment, env, label, ".steps.csv.gz")
+    path.write_bytes(gzip.compress(("\n".join(lines) + "\n").encode(), mtime=0))
+    return path
+
+
+def write_episodes(
+    root: Path, experiment: str, env: str, label: str, seeds: Sequence[int], outcomes: str
+) -> Path:
+    """``<label-slug>.episodes.csv``: goal ``j`` of every seed ends as ``outcomes[j]`` (s
+    success, c crash, t timeout) after ``10 + j`` steps at ``(j, -j)``, goal at ``(50, 50)``."""
+    names = {"s": "success", "c": "crash", "t": "timeout"}
+    lines = ["seed,goal,outcome,length,x,y,goal_x,goal_y"]
+    for seed in seeds:
+        for goal, letter in enumerate(outcomes):
+            lines.append(f"{seed},{goal},{names[letter]},{10 + goal},{goal}.0,{-goal}.0,50.0,50.0")
+    path = _rollout_path(root, experiment, env, label, ".episodes.csv")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def step_return(step: int) -> Curve:
+    """Training return -100 before episode ``step``, -10 from it on. Smoothed (trailing
+    10-episode mean) it is -100 + 9 (e - step + 1) on episodes step..step+9, so it first stays
+    within 9 (0.1 x the rise of 90) of its final -10 at episode ``step + 8``."""
+    return lambda s, e: -10.0 if e >= step else -100.0
+
+
+def half_crashes(success: Curve) -> Curve:
+    """Crash rate (1 - success) / 2, so the timeout rate is (1 - success) / 2 too."""
+    return lambda s, e: (1.0 - float(success(s, e))) / 2.0
+
+
 def paper_like_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
-    """A small store with fig3 (HER-PDQN, P-DQN, P-DQN 1000), fig4 (m = 2, 4, 8, 32), an
-    obstacles experiment on two envs, references and trajectories; values are simple
+    """A small store with fig3 (HER-PDQN, P-DQN, P-DQN 1000), fig4 (m = 2, 4, 8, 32),
+    her_readings (:func:`her_readings_store`), ablations (:func:`ablations_store`), an obstacles
+    experiment on two envs, references, trajectories and rollout files; values are simple
     closed forms of seed and episode so tests can compute the expected numbers by hand.
 
-    - fig3 HER-PDQN: success min(1, episode / 20) - 0.05 * seed, floored at 0 (final at 20
-      episodes: 1.0, 0.95, 0.90); return -100 + 4 * episode (capped at -10);
-      mean steps 30 + seed.
-    - fig3 P-DQN: success 0.01 * seed; return -100. P-DQN 1000: 100 episodes, success 0.02.
+    - fig3 HER-PDQN (60 episodes): success min(1, episode / 20) - 0.05 * seed, floored at 0
+      (final 1.0, 0.95, 0.90); return :func:`step_return` (10): -100 before episode 10, -10
+      from it; mean steps 30 + seed; steps file "AAAB" (:data:`EPISODE_TYPES`), episodes file.
+    - fig3 P-DQN: success 0.01 * seed; return -100; episodes file. P-DQN 1000: 100 episodes,
+      success 0.02.
     - fig4 m=M: final success 0.5 for m=2, 0.9 + 0.01 * log2(M) otherwise (constant in the
-      episode after episode 0, which is 0).
+      episode after episode 0, which is 0); HER at sample time (config mode "sample").
+    - fig3, fig4, her_readings and ablations have crash rate (1 - success) / 2 (timeouts the
+      rest); obstacles has the older eval.csv without crash and timeout columns.
     - obstacles: HER-PDQN 0.8, P-DQN 0.1, Random 0.0 on two obstacle envs.
     """
     env = "PAMDP/UAVNav-v0"
@@ -316,11 +425,14 @@ def paper_like_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
         "HER-PDQN",
         seeds,
         success=her_success,
-        returns=lambda s, e: min(-10.0, -100.0 + 4.0 * e),
+        crash=half_crashes(her_success),
+        returns=step_return(10),
         steps=lambda s, e: 30.0 + s,
         wall_s=30.0,
+        episodes=60,
     )
-    write_job(root, "fig3", env, "P-DQN", seeds, success=lambda s, e: 0.01 * s, her=None)
+    pdqn = lambda s, e: 0.01 * s  # noqa: E731
+    write_job(root, "fig3", env, "P-DQN", seeds, success=pdqn, crash=half_crashes(pdqn), her=None)
     write_job(
         root,
         "fig3",
@@ -328,12 +440,17 @@ def paper_like_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
         "P-DQN 1000",
         seeds,
         success=lambda s, e: 0.02,
+        crash=lambda s, e: 0.49,
         her=None,
         episodes=100,
         eval_every=20,
     )
+    write_steps(root, "fig3", env, "HER-PDQN", seeds, "AAAB")
+    write_episodes(root, "fig3", env, "HER-PDQN", seeds, "ssst")
+    write_episodes(root, "fig3", env, "P-DQN", seeds, "tctt")
     for m in (2, 4, 8, 32):
         final = 0.5 if m == 2 else 0.9 + 0.01 * math.log2(m)
+        curve = lambda s, e, f=final: 0.0 if e == 0 else f  # noqa: E731
         write_job(
             root,
             "fig4",
@@ -341,8 +458,11 @@ def paper_like_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
             f"HER-PDQN m={m}",
             seeds,
             her=("future", m),
-            success=lambda s, e, f=final: 0.0 if e == 0 else f,
+            success=curve,
+            crash=half_crashes(curve),
         )
+    her_readings_store(root, seeds)
+    ablations_store(root, seeds)
     for obs_env in ("PAMDP/UAVNavObstacles-v0", "PAMDP/UAVNavWall-v0"):
         for label, value, her in (
             ("HER-PDQN", 0.8, ("future", 4)),
@@ -382,6 +502,87 @@ def paper_like_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
             success=False,
         ),
     )
+    return root
+
+
+HER_READINGS: dict[str, tuple[tuple[float, ...], bool]] = {
+    # reading -> (final success of m = 2, 4, 8, 32), buffer of 50,000 real transitions?
+    "store": ((0.6, 0.8, 0.7, 0.4), False),
+    "store 50k real": ((0.5, 0.9, 0.92, 0.91), True),
+}
+"""The runs of :func:`her_readings_store`: labels ``"<reading> m=<m>"``."""
+
+
+def her_readings_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
+    """Experiment her_readings on UAVNav-v0, HER at store time (config mode "store") with
+    m = 2, 4, 8, 32: "store m=M" with buffer_size 50,000, "store 50k real m=M" with buffer_size
+    50,000 x (M + 1); final success of :data:`HER_READINGS` (the same for every seed, 0 at
+    episode 0, final from episode 10 of 20), crash rate (1 - success) / 2, training return
+    -100. "store m=4" has the steps file "ACCE"."""
+    env = "PAMDP/UAVNav-v0"
+    for reading, (finals, real) in HER_READINGS.items():
+        for m, final in zip((2, 4, 8, 32), finals, strict=True):
+            curve = lambda s, e, f=final: 0.0 if e == 0 else f  # noqa: E731
+            write_job(
+                root,
+                "her_readings",
+                env,
+                f"{reading} m={m}",
+                seeds,
+                her=("future", m, "store"),
+                algo_params={"buffer_size": 50_000 * (m + 1) if real else 50_000},
+                success=curve,
+                crash=half_crashes(curve),
+            )
+    write_steps(root, "her_readings", env, "store m=4", seeds, "ACCE")
+    return root
+
+
+ABLATION_BASE = {"buffer_size": 50_000, "epsilon_episodes": 50, "lr_critic": 0.01}
+ABLATION_RUNS: tuple[tuple[str, dict[str, Any], dict[str, Any], tuple[float, ...], Any, str], ...]
+ABLATION_RUNS = (
+    # label, algo_config changes, env_options, final success of seeds 0, 1, 2,
+    # training-return step episode (None: -100 throughout), steps-file episode types
+    ("defaults", {}, {}, (0.89, 0.90, 0.91), 10, "AABD"),
+    ("epsilon over 20 episodes", {"epsilon_episodes": 20}, {}, (0.94, 0.95, 0.96), 5, "AAAA"),
+    ("epsilon over 10 episodes", {"epsilon_episodes": 10}, {}, (0.69, 0.70, 0.71), 5, "ABBD"),
+    ("goal radius 20 m", {}, {"goal_radius": 20.0}, (0.85, 0.95, 0.92), 10, "AAAC"),
+    ("state (x, y) only", {}, {"observation_mode": "position"}, (0.09, 0.10, 0.11), None, "DDDE"),
+    ("lr_critic 1e-3", {"lr_critic": 0.001}, {}, (0.59, 0.60, 0.61), 30, "AABB"),
+    ("HER at store time", {"mode": "store"}, {}, (0.79, 0.80, 0.81), 10, "ACCE"),
+)
+"""The runs of :func:`ablations_store` (``{"mode": ...}`` is HER's mode)."""
+
+
+def ablations_store(root: Path, seeds: Sequence[int] = (0, 1, 2)) -> Path:
+    """Experiment ablations on UAVNav-v0 (60 episodes, eval every 10) with the runs of
+    :data:`ABLATION_RUNS`: every config has :data:`ABLATION_BASE` with the run's changes;
+    success 0 at episode 0 and the seed's final value from episode 10 on, except
+    "lr_critic 1e-3", whose success is final x min(1, episode / 60); crash rate
+    (1 - success) / 2; training return :func:`step_return` of the run's step episode; a steps
+    file of the run's episode types for every seed."""
+    env = "PAMDP/UAVNav-v0"
+    for label, changes, options, finals, step, types in ABLATION_RUNS:
+        params = {**ABLATION_BASE, **{k: v for k, v in changes.items() if k != "mode"}}
+        if label == "lr_critic 1e-3":
+            curve = lambda s, e, f=finals: f[s] * min(1.0, e / 60)  # noqa: E731
+        else:
+            curve = lambda s, e, f=finals: 0.0 if e == 0 else f[s]  # noqa: E731
+        write_job(
+            root,
+            "ablations",
+            env,
+            label,
+            seeds,
+            her=("future", 4, changes.get("mode", "sample")),
+            algo_params=params,
+            env_options=options,
+            success=curve,
+            crash=half_crashes(curve),
+            returns=step_return(step) if step is not None else None,
+            episodes=60,
+        )
+        write_steps(root, "ablations", env, label, seeds, types)
     return root
 
 

@@ -30,12 +30,16 @@ ENV = "PAMDP/UAVNav-v0"
 
 # name -> figure size (in): the sizes the figure functions use
 EXPECTED = {
-    "fig3": (style.DOUBLE_COLUMN, 2.5),
-    "fig4": (style.DOUBLE_COLUMN, 2.5),
+    "fig3": (style.DOUBLE_COLUMN, 5.0),  # + the outcome row (eval.csv has crash_rate)
+    "fig4": (style.DOUBLE_COLUMN, 5.0),
     "fig5": (style.SINGLE_COLUMN, 3.5),
-    "curves_obstacles": (style.DOUBLE_COLUMN, 2.6),
+    "her_readings": (style.DOUBLE_COLUMN, 4.8),
+    "ablations": (style.DOUBLE_COLUMN, 3.4),
+    "curves_obstacles": (style.DOUBLE_COLUMN, 2.6),  # older eval.csv: no outcome row
     "aggregate_fig3": (style.DOUBLE_COLUMN, 2.4),  # 3 algorithms, one legend row
     "aggregate_fig4": (style.DOUBLE_COLUMN, 2.52),  # 4: 0.28 in per algorithm
+    "aggregate_her_readings": (style.DOUBLE_COLUMN, 0.28 * 8 + 1.2 + 0.4),  # 2 legend rows
+    "aggregate_ablations": (style.DOUBLE_COLUMN, 0.28 * 7 + 1.2 + 0.4),
     "aggregate_obstacles": (style.DOUBLE_COLUMN, 2.4),
     "trajectories_UAVNavObstacles-v0_HER-PDQN": (style.SINGLE_COLUMN, 3.5),
 }
@@ -111,7 +115,7 @@ def test_cli_on_an_including_experiment_skips_what_is_missing(tmp_path: Path, ca
     assert "skipped fig4: experiment 'fig4' has no finished jobs" in printed
     assert "skipped fig5: trajectories/fig5.json is absent" in printed
     doc = json.loads((out / "figures.json").read_text())
-    assert {s["name"] for s in doc["skipped"]} == {"fig4", "fig5"}
+    assert {s["name"] for s in doc["skipped"]} == {"fig4", "fig5", "her_readings", "ablations"}
     assert not (out / "fig4.png").exists() and not (out / "fig5.png").exists()
     assert sorted(f["name"] for f in doc["figures"]) == ["aggregate_quick", "curves_quick", "fig3"]
     captions = {f["name"]: f["caption"] for f in doc["figures"]}
@@ -236,7 +240,15 @@ def test_multi_agent_figures_are_written_as_png_and_pdf_of_the_expected_size(
     _, out, log = multi_built
     assert [f["name"] for f in log.made] == list(MULTI_EXPECTED)  # no curves_multi_agent
     skipped = {s["name"]: s["reason"] for s in log.skipped}
-    assert list(skipped) == ["fig3", "fig4", "fig5", "aggregate_multi_agent"]
+    assert list(skipped) == [
+        "fig3",
+        "fig4",
+        "fig5",
+        "her_readings",
+        "ablations",
+        "aggregate_multi_agent",
+    ]
+    assert skipped["ablations"] == "experiment 'ablations' has no finished jobs"
     assert "no scripted or random reference" in skipped["aggregate_multi_agent"]
     for name, (width, height) in MULTI_EXPECTED.items():
         png, pdf = out / f"{name}.png", out / f"{name}.pdf"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.stats import mannwhitneyu, trim_mean
 
-from paper_figures import stats
+from paper_figures import stats, thresholds
 
 SHAPES = [(10, 1), (10, 5), (7, 3), (1, 4), (13, 2)]
 # The 95% percentile interval's quantiles exactly as the module computes them ((1 -+ c) / 2
@@ -259,20 +259,85 @@ def test_performance_profile_by_hand() -> None:
 def test_episodes_to_threshold_and_first_sustained() -> None:
     episodes = np.array([0, 10, 20, 30, 40])
     dip = np.array([0.1, 0.95, 0.5, 0.9, 0.97])  # reaches 0.9 at 10, dips, holds from 30
-    assert stats.episodes_to_threshold(episodes, dip, 0.9) == 10.0
-    assert stats.first_sustained(episodes, dip, 0.9) == 30.0  # 0.9 itself counts (>=)
+    assert thresholds.episodes_to_threshold(episodes, dip, 0.9) == 10.0
+    assert thresholds.first_sustained(episodes, dip, 0.9) == 30.0  # 0.9 itself counts (>=)
     rising = np.array([0.0, 0.2, 0.4, 0.6, 0.8])
-    assert math.isnan(stats.episodes_to_threshold(episodes, rising, 0.9))  # never reached
-    assert math.isnan(stats.first_sustained(episodes, rising, 0.9))
+    assert math.isnan(thresholds.episodes_to_threshold(episodes, rising, 0.9))  # never reached
+    assert math.isnan(thresholds.first_sustained(episodes, rising, 0.9))
     late_drop = np.array([0.0, 1.0, 1.0, 1.0, 0.5])  # reached, but not held at the end
-    assert stats.episodes_to_threshold(episodes, late_drop, 0.9) == 10.0
-    assert math.isnan(stats.first_sustained(episodes, late_drop, 0.9))
+    assert thresholds.episodes_to_threshold(episodes, late_drop, 0.9) == 10.0
+    assert math.isnan(thresholds.first_sustained(episodes, late_drop, 0.9))
     always = np.ones(5)
-    assert stats.episodes_to_threshold(episodes, always, 0.9) == 0.0
-    assert stats.first_sustained(episodes, always, 0.9) == 0.0
+    assert thresholds.episodes_to_threshold(episodes, always, 0.9) == 0.0
+    assert thresholds.first_sustained(episodes, always, 0.9) == 0.0
     only_last = np.array([0.0, 0.0, 0.0, 0.0, 0.9])
-    assert stats.episodes_to_threshold(episodes, only_last, 0.9) == 40.0
-    assert stats.first_sustained(episodes, only_last, 0.9) == 40.0
+    assert thresholds.episodes_to_threshold(episodes, only_last, 0.9) == 40.0
+    assert thresholds.first_sustained(episodes, only_last, 0.9) == 40.0
+
+
+def test_curve_thresholds_hold_at_the_threshold_despite_rounding() -> None:
+    """0.9 x 0.80 is 0.7200000000000001 in float64: a curve at exactly 0.72 reaches it."""
+    target = 0.9 * 0.80
+    assert target > 0.72  # the rounding the tolerance absorbs
+    episodes = np.array([0, 10, 20])
+    at = np.array([0.0, 0.72, 0.72])
+    assert thresholds.episodes_to_threshold(episodes, at, target) == 10.0
+    assert thresholds.first_sustained(episodes, at, target) == 10.0
+    below = np.array([0.0, 0.719, 0.72])  # one evaluation goal of 1000 short
+    assert thresholds.episodes_to_threshold(episodes, below, target) == 20.0
+    assert thresholds.first_sustained(episodes, below, target) == 20.0
+    above = np.array([0.0, 0.721, 0.719])
+    assert thresholds.episodes_to_threshold(episodes, above, target) == 10.0
+    assert math.isnan(thresholds.first_sustained(episodes, above, target))
+
+
+def test_comparators_allow_one_tolerance() -> None:
+    tol = thresholds.TOLERANCE
+    assert tol == 1e-9
+    assert thresholds.at_least(0.72, 0.9 * 0.8) and thresholds.at_most(0.9 * 0.8, 0.72)
+    assert not thresholds.above(0.65 - 0.5, 0.15) and not thresholds.below(0.15, 0.65 - 0.5)
+    assert thresholds.above(0.151, 0.15) and thresholds.below(0.149, 0.15)
+    assert thresholds.at_least(1.0 - tol / 2, 1.0) and not thresholds.at_least(1.0 - 2 * tol, 1.0)
+    assert thresholds.at_most(1.0 + tol / 2, 1.0) and not thresholds.at_most(1.0 + 2 * tol, 1.0)
+
+
+def test_first_within_a_band_around_a_level() -> None:
+    episodes = np.arange(6)
+    values = np.array([-100.0, -50.0, -19.0, -12.0, -30.0, -10.0])
+    # |v - (-10)| <= 9: -19 (exactly 9 off, counts), -12, -10; -30 breaks the run at 4
+    assert thresholds.first_within(episodes, values, -10.0, 9.0) == 5.0
+    assert thresholds.first_within(episodes, values, -10.0, 20.0) == 2.0
+    assert thresholds.first_within(episodes, values, -10.0, 90.0) == 0.0
+    assert math.isnan(thresholds.first_within(episodes, values, -100.0, 1.0))
+    with pytest.raises(ValueError, match="half_width"):
+        thresholds.first_within(episodes, values, -10.0, -1.0)
+
+
+# ------------------------------------------------------------------ difference of two runs
+def test_paired_difference_ci_by_hand() -> None:
+    x = np.array([0.79, 0.80, 0.81])
+    y = np.array([0.89, 0.90, 0.91])  # every seed 0.1 better: the interval is a point
+    point, low, high = stats.paired_difference_ci(x, y, np.random.default_rng(0))
+    assert point == pytest.approx(-0.1) and low == pytest.approx(-0.1)
+    assert high == pytest.approx(-0.1)
+    # differences -0.04, 0.05, 0.01: each all-equal resample has probability 1/27 > 2.5 %,
+    # so the 95 % interval runs from the smallest to the largest difference
+    d = np.array([-0.04, 0.05, 0.01])
+    point, low, high = stats.paired_difference_ci(y + d, y, np.random.default_rng(0))
+    assert point == pytest.approx(d.mean())
+    assert low == pytest.approx(-0.04) and high == pytest.approx(0.05)
+    with pytest.raises(ValueError, match="equal lengths"):
+        stats.paired_difference_ci(x, y[:2], np.random.default_rng(0))
+
+
+def test_unpaired_difference_ci_resamples_each_run_alone() -> None:
+    x, y = np.array([1.0, 1.0]), np.array([0.0, 0.5, 1.0])
+    point, low, high = stats.unpaired_difference_ci(x, y, np.random.default_rng(0))
+    assert point == pytest.approx(0.5)
+    # x never varies; y's resampled mean lies in [0, 1] and hits both ends with p = 1/27
+    assert low == pytest.approx(0.0) and high == pytest.approx(1.0)
+    again = stats.unpaired_difference_ci(x, y, np.random.default_rng(0))
+    assert again == (point, low, high)
 
 
 # ------------------------------------------------------------------------------ bad input
@@ -291,12 +356,12 @@ def test_episodes_to_threshold_and_first_sustained() -> None:
         (lambda: stats.probability_of_improvement(np.ones((2, 2)), np.full((3, 2), np.nan)), "y"),
         (lambda: stats.performance_profile(np.ones((2, 2)), np.array([[0.5]])), "1-D"),
         (lambda: stats.performance_profile(np.ones((2, 2)), np.array([])), "empty"),
-        (lambda: stats.episodes_to_threshold([0, 1], [0.5], 0.5), "equal length"),
-        (lambda: stats.episodes_to_threshold([], [], 0.5), "empty"),
-        (lambda: stats.episodes_to_threshold([0, 2, 1], [0, 1, 2], 0.5), "increasing"),
-        (lambda: stats.first_sustained([0, 1, 1], [0, 1, 2], 0.5), "increasing"),
-        (lambda: stats.first_sustained([0, 1], [0.0, np.nan], 0.5), "NaN"),
-        (lambda: stats.episodes_to_threshold([0, 1], [0.0, 1.0], np.nan), "threshold"),
+        (lambda: thresholds.episodes_to_threshold([0, 1], [0.5], 0.5), "equal length"),
+        (lambda: thresholds.episodes_to_threshold([], [], 0.5), "empty"),
+        (lambda: thresholds.episodes_to_threshold([0, 2, 1], [0, 1, 2], 0.5), "increasing"),
+        (lambda: thresholds.first_sustained([0, 1, 1], [0, 1, 2], 0.5), "increasing"),
+        (lambda: thresholds.first_sustained([0, 1], [0.0, np.nan], 0.5), "NaN"),
+        (lambda: thresholds.episodes_to_threshold([0, 1], [0.0, 1.0], np.nan), "threshold"),
     ],
 )
 def test_bad_input_raises_clear_value_errors(call: Callable[[], object], match: str) -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import math
 import shutil
 import subprocess
 import sys
@@ -19,10 +18,10 @@ from synthetic_store import (
     write_job,
     write_trajectory,
 )
+from test_claims_table import PAPER_LIKE_VERDICTS, verdicts
 
 from paper_figures.__main__ import main
-from paper_figures.claims import NOT_REPRODUCED, REPRODUCED, claims, one_turn_then_straight
-from paper_figures.geometry import turn_phases, turning
+from paper_figures.claims import claims
 from paper_figures.load import ResultsError, load_results
 from paper_figures.tables import write_tables
 
@@ -41,16 +40,12 @@ def summary_rows(root: Path) -> dict[tuple[str, str, str], dict[str, str]]:
         return {(r["experiment"], r["env"], r["run"]): r for r in csv.DictReader(f)}
 
 
-def verdicts(root: Path) -> dict[str, str]:
-    return {c.id: c.verdict for c in claims(load_results(root))}
-
-
 # ----------------------------------------------------------------------------- summary
 def test_summary_values_equal_hand_computed(store: Path) -> None:
     rows = summary_rows(store)
     her = rows[("fig3", "UAVNav-v0", "HER-PDQN")]
     finals = np.array([1.0, 0.95, 0.90])  # min(1, 20/20) - 0.05 * seed
-    assert her["seeds"] == "3" and her["diverged"] == "0" and her["episodes"] == "20"
+    assert her["seeds"] == "3" and her["diverged"] == "0" and her["episodes"] == "60"
     assert float(her["final_success_mean"]) == pytest.approx(finals.mean(), abs=5e-5)
     assert float(her["final_success_std"]) == pytest.approx(finals.std(ddof=0), abs=5e-5)
     assert her["final_success_std"] == "0.0408"  # population std, not ddof=1 (0.0500)
@@ -59,8 +54,10 @@ def test_summary_values_equal_hand_computed(store: Path) -> None:
     assert 0.9 <= float(her["iqm_ci_low"]) <= 0.95 <= float(her["iqm_ci_high"]) <= 1.0
     # mean curve: episode 10 -> (0.5 + 0.45 + 0.40) / 3 = 0.45, episode 20 -> 0.95 >= 0.9
     assert her["episodes_to_90"] == "20"
-    # training return min(-10, -100 + 4 e); last 10 episodes e = 10..19 -> mean -42
-    assert her["final_train_return"] == "-42.00"
+    # training return -100 before episode 10, -10 from it; last 10 episodes -> -10
+    assert her["final_train_return"] == "-10.00"
+    # crash rate (1 - success) / 2 = 0, 0.025, 0.05 at the end; timeout the same
+    assert her["final_crash_mean"] == "0.0250" and her["final_timeout_mean"] == "0.0250"
     # eval mean steps 30 + seed -> 31; scripted 25 -> ratio 1.24
     assert her["final_mean_steps"] == "31.00"
     assert her["scripted_mean_steps"] == "25.00"
@@ -76,12 +73,17 @@ def test_summary_values_equal_hand_computed(store: Path) -> None:
     assert rows[("fig4", "UAVNav-v0", "HER-PDQN m=2")]["episodes_to_90"] == "not reached"
     # rows sorted: experiment, env, then label order (m=2 < m=4 < m=8 < m=32)
     keys = list(rows)
-    assert keys == sorted(keys, key=lambda k: (k[0], k[1])) and len(keys) == 13
+    # fig3 3 + fig4 4 + her_readings 8 + ablations 7 + obstacles 2 envs x 3
+    assert keys == sorted(keys, key=lambda k: (k[0], k[1])) and len(keys) == 28
     fig4 = [k[2] for k in keys if k[0] == "fig4"]
     assert fig4 == ["HER-PDQN m=2", "HER-PDQN m=4", "HER-PDQN m=8", "HER-PDQN m=32"]
 
+    obstacles = rows[("obstacles", "UAVNavWall-v0", "HER-PDQN")]  # eval.csv without outcomes
+    assert obstacles["final_crash_mean"] == "" and obstacles["final_timeout_mean"] == ""
     md = (store / "tables" / "summary.md").read_text()
-    assert "| fig3 | UAVNav-v0 | HER-PDQN | 20 | 3 | 0 | 0.950 ± 0.041 |" in md
+    her_row = "| fig3 | UAVNav-v0 | HER-PDQN | 60 | 3 | 0 | 0.950 ± 0.041 | 0.950 / 0.025 / 0.025 |"
+    assert her_row in md
+    assert "| obstacles | UAVNavWall-v0 | HER-PDQN | 20 | 3 | 0 | 0.800 ± 0.000 | - |" in md
     assert "31.0 (1.24×)" in md
     tex = (store / "tables" / "summary.tex").read_text()
     assert r"0.950 $\pm$ 0.041" in tex and r"\begin{tabular}" in tex
@@ -146,6 +148,7 @@ def test_missing_references_leave_the_ratio_empty(store: Path) -> None:
 
 def test_tables_are_byte_identical_across_runs_and_locations(store: Path, tmp_path: Path) -> None:
     names = ["summary.md", "summary.csv", "summary.tex", "claims.md", "claims.csv"]
+    names += ["ablations.md", "ablations.csv", "why.md"]
     write_tables(load_results(store))
     first = {n: (store / "tables" / n).read_bytes() for n in names}
     write_tables(load_results(store))
@@ -154,185 +157,10 @@ def test_tables_are_byte_identical_across_runs_and_locations(store: Path, tmp_pa
     shutil.copytree(store / "runs", copy / "runs")
     shutil.copytree(store / "reference", copy / "reference")
     shutil.copytree(store / "trajectories", copy / "trajectories")
+    shutil.copytree(store / "rollouts", copy / "rollouts")
     write_tables(load_results(copy))
     assert {n: (copy / "tables" / n).read_bytes() for n in names} == first
     assert all(first[n].endswith(b"\n") and not first[n].endswith(b"\n\n") for n in names)
-
-
-# ------------------------------------------------------------------------------ claims
-def test_claims_reproduced_on_the_paper_like_store(store: Path) -> None:
-    assert verdicts(store) == {
-        "1": REPRODUCED,
-        "1b": REPRODUCED,
-        "2": REPRODUCED,
-        "3": REPRODUCED,
-        "4": REPRODUCED,
-    }
-    write_tables(load_results(store))
-    text = (store / "tables" / "claims.md").read_text()
-    assert "reproduced if P-DQN's final mean success (fig3, 200 episodes) < 0.2" in text
-    assert "P-DQN 1000: 0.020 after 100 episodes" in text
-
-
-def test_claim_1_flips_when_pdqn_succeeds(store: Path) -> None:
-    write_job(store, "fig3", ENV, "P-DQN", SEEDS, success=lambda s, e: 0.8, her=None)
-    assert verdicts(store)["1"] == NOT_REPRODUCED
-
-
-def test_claim_1_needs_the_margin_over_her_pdqn(store: Path) -> None:
-    # P-DQN 0.15 < 0.2, but HER-PDQN only 0.3: not 0.5 better
-    write_job(store, "fig3", ENV, "P-DQN", SEEDS, success=lambda s, e: 0.15, her=None)
-    write_job(
-        store,
-        "fig3",
-        ENV,
-        "HER-PDQN",
-        SEEDS,
-        success=lambda s, e: 0.3,
-        returns=lambda s, e: min(-10.0, -100.0 + 4.0 * e),
-        steps=lambda s, e: 30.0 + s,
-        wall_s=30.0,
-    )
-    assert verdicts(store)["1"] == NOT_REPRODUCED
-
-
-def test_claim_1b_flips_when_the_long_run_learns(store: Path) -> None:
-    write_job(
-        store,
-        "fig3",
-        ENV,
-        "P-DQN 1000",
-        SEEDS,
-        success=lambda s, e: 0.02,
-        her=None,
-        episodes=100,
-        eval_every=20,
-        returns=lambda s, e: -50.0,
-    )
-    assert verdicts(store)["1b"] == NOT_REPRODUCED
-
-
-def test_claim_2_flips_when_convergence_is_slow(store: Path) -> None:
-    write_job(
-        store,
-        "fig3",
-        ENV,
-        "HER-PDQN",
-        SEEDS,
-        success=lambda s, e: e / 200,
-        episodes=200,
-        eval_every=10,
-    )
-    claim = {c.id: c for c in claims(load_results(store))}["2"]
-    assert claim.verdict == NOT_REPRODUCED
-    assert "at episode 180" in claim.measured  # 0.9 x final 1.0 first at 180 > 100
-
-
-def test_claim_2_is_not_reproduced_by_a_policy_that_never_succeeds(store: Path) -> None:
-    write_job(store, "fig3", ENV, "HER-PDQN", SEEDS, success=lambda s, e: 0.0)
-    assert verdicts(store)["2"] == NOT_REPRODUCED
-
-
-def test_claim_3_flips_when_m2_is_not_worst_or_the_rest_differ(store: Path) -> None:
-    write_job(
-        store, "fig4", ENV, "HER-PDQN m=2", SEEDS, her=("future", 2), success=lambda s, e: 0.99
-    )
-    assert verdicts(store)["3"] == NOT_REPRODUCED
-    write_job(
-        store, "fig4", ENV, "HER-PDQN m=2", SEEDS, her=("future", 2), success=lambda s, e: 0.1
-    )
-    assert verdicts(store)["3"] == REPRODUCED
-    # m = 8 far below m = 4 and 32, no seed spread (CIs are points): spread 0.45 > 0.1
-    write_job(
-        store, "fig4", ENV, "HER-PDQN m=8", SEEDS, her=("future", 8), success=lambda s, e: 0.5
-    )
-    assert verdicts(store)["3"] == NOT_REPRODUCED
-
-
-def test_claim_3_accepts_overlapping_cis_despite_a_large_spread(store: Path) -> None:
-    noisy = {4: lambda s, e: [0.2, 0.9, 1.0][s], 8: lambda s, e: [0.3, 0.5, 1.0][s]}
-    for m, f in noisy.items():
-        write_job(store, "fig4", ENV, f"HER-PDQN m={m}", SEEDS, her=("future", m), success=f)
-    write_job(
-        store, "fig4", ENV, "HER-PDQN m=2", SEEDS, her=("future", 2), success=lambda s, e: 0.05
-    )
-    claim = {c.id: c for c in claims(load_results(store))}["3"]
-    assert "(overlap)" in claim.measured and claim.verdict == REPRODUCED
-
-
-def test_claims_without_data_say_so(tmp_path: Path) -> None:
-    root = tmp_path / "r"
-    write_job(root, "obstacles", ENV, "HER-PDQN", SEEDS, success=lambda s, e: 1.0)
-    assert set(verdicts(root).values()) == {"no data"}
-
-
-def test_claims_fall_back_to_runs_of_an_including_experiment(tmp_path: Path) -> None:
-    root = tmp_path / "r"
-    write_job(root, "quick", ENV, "fig3/HER-PDQN", SEEDS, success=lambda s, e: 1.0 if e else 0.0)
-    write_job(root, "quick", ENV, "fig3/P-DQN", SEEDS, success=lambda s, e: 0.0, her=None)
-    write_job(root, "quick", ENV, "baselines/P-DQN", SEEDS, success=lambda s, e: 0.9, her=None)
-    found = {c.id: c for c in claims(load_results(root))}
-    assert found["1"].verdict == REPRODUCED  # baselines/P-DQN (0.9) is not fig3's P-DQN
-    assert "experiment 'quick'" in found["1"].measured
-
-
-# --------------------------------------------------------------------- one turn rule
-def test_turn_phases_are_maximal_runs_of_turning_steps() -> None:
-    flags = [True, True, False, True, False, False, True]
-    assert turn_phases(flags) == [(0, 2), (3, 1), (6, 1)]
-    assert turn_phases([False] * 3) == []
-    # a turn action that holds the heading (rate 0.01 rad/s < 5 deg) is not a turning step
-    held = make_trajectory([("forward", 1.0), ("turn", 0.01), ("turn", 0.5), ("forward", 1.0)])
-    assert turning(held) == [False, False, True, False]
-
-
-@pytest.mark.parametrize(
-    ("actions", "success", "expected"),
-    [
-        ([("turn", -0.8)] + [("forward", 1.0)] * 10, True, True),
-        ([("turn", -0.5), ("turn", -0.3)] + [("forward", 1.0)] * 10, True, True),
-        ([("forward", 1.0), ("turn", -0.8)] + [("forward", 1.0)] * 10, True, True),
-        ([("turn", -0.8)] + [("forward", 1.0)] * 10, False, False),  # goal not reached
-        ([("forward", 1.0)] * 3 + [("turn", -0.8)] + [("forward", 1.0)] * 5, True, True),
-        ([("forward", 1.0)] * 6 + [("turn", -0.8)] + [("forward", 1.0)] * 5, True, False),
-        ([("turn", -0.8), ("forward", 1.0), ("turn", 0.1)] + [("forward", 1.0)] * 5, True, True),
-        (
-            [("turn", -0.8), ("forward", 1.0), ("turn", 0.1), ("forward", 1.0), ("turn", 0.1)],
-            True,
-            False,
-        ),
-        (  # turn actions that hold the heading are straight flight
-            [("turn", -0.8), ("forward", 1.0)] + [("turn", 0.01)] * 3 + [("forward", 1.0)],
-            True,
-            True,
-        ),
-        (  # a slow turn that adds up: 0.06 rad/s per step, > 5 deg from the second step on
-            [("turn", -0.8), ("forward", 1.0)] + [("turn", 0.06)] * 4 + [("forward", 1.0)],
-            True,
-            False,
-        ),
-        ([("forward", 1.0)] * 10, True, False),  # never turns
-    ],
-)
-def test_one_turn_then_straight_rule(actions, success: bool, expected: bool) -> None:
-    ok, described = one_turn_then_straight(make_trajectory(actions, success=success))
-    assert ok is expected
-    assert f"{len(actions)} actions" in described
-
-
-def test_claim_4_reads_fig5_and_reports_heading_change(store: Path) -> None:
-    claim = {c.id: c for c in claims(load_results(store))}["4"]
-    assert claim.verdict == REPRODUCED
-    assert f"t=0 ({math.degrees(-0.785):.1f} deg)" in claim.measured
-    zigzag = [("turn", -0.8), ("forward", 1.0), ("turn", 0.2), ("forward", 1.0), ("turn", 0.2)]
-    write_trajectory(store, make_trajectory(zigzag))
-    assert verdicts(store)["4"] == NOT_REPRODUCED
-    (store / "trajectories" / "fig5.json").write_text('{"name": "fig5", "steps": []}')
-    results = load_results(store)
-    assert "fig5" not in results.trajectories
-    assert any("trajectory ignored" in w and "fig5.json" in w for w in results.warnings)
-    (store / "trajectories" / "fig5.json").unlink()
-    assert verdicts(store)["4"] == "no data"
 
 
 # ---------------------------------------------------------------------------------- CLI
@@ -514,7 +342,7 @@ def test_summary_and_claims_work_with_multi_agent_rows(store: Path) -> None:
     assert "| multi_agent | multi_uav_nav_v0 | HER-PDQN n=2 | 20 | 3 | 0 | 0.850 ± 0.041 |" in md
     assert "| 31.0 (-) |" in md  # no scripted multi-UAV reference
     assert "31.0 (1.24×)" in md  # single-UAV rows keep their ratio
-    assert set(verdicts(store).values()) == {REPRODUCED}
+    assert verdicts(store) == PAPER_LIKE_VERDICTS
 
 
 def test_missing_multi_agent_is_skipped_with_a_message_and_no_table(
@@ -582,7 +410,7 @@ def test_multi_trajectories_load_apart_from_single_ones(multi_store: Path) -> No
 def test_readme_multi_agent_section(multi_store: Path, tmp_path: Path) -> None:
     from paper_figures.readme import SECTIONS, update_readme
 
-    assert SECTIONS == ("claims", "summary", "multi_agent", "reproduce")
+    assert SECTIONS == ("claims", "why", "summary", "multi_agent", "reproduce")
     template = (
         "<!-- reproduce:start -->\n<!-- reproduce:end -->\n"
         "<!-- multi_agent:start -->\nstale\n<!-- multi_agent:end -->\n"

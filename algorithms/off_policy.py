@@ -324,7 +324,7 @@ class OffPolicyAgent:
         return {
             "seeds": list(self.seeds),
             "episodes": self.episodes,
-            "diverged": self.diverged.copy(),
+            "diverged": [bool(d) for d in self.diverged],
             "networks": {k: m.state_dict() for k, m in self.networks().items()},
             "optimisers": {k: o.state_dict() for k, o in self.optimisers().items()},
             "explore_rngs": [r.bit_generator.state for r in self._explore_rngs],

@@ -205,6 +205,7 @@ def cmd_status(args: argparse.Namespace) -> int:
     store = ResultsStore(args.results)
     names = args.experiment or experiments.available()
     loaded = [experiments.load(n).shrunk(args.seeds, args.episodes) for n in names]
+    bad = 0
     for exp in loaded:
         states = [(job, store.status(job)) for job in exp.jobs()]
         counts = {k: sum(1 for _, s in states if s == k) for k in ("done", "running")}
@@ -216,6 +217,15 @@ def cmd_status(args: argparse.Namespace) -> int:
         if args.verbose:
             for job, state in states:
                 print(f"    {state:<11} {job.describe()}  {job.relpath()}")
+        if args.verify:
+            for job, state in states:
+                problems = store.verify(job) if state == "done" else []
+                for problem in problems:
+                    print(f"    TAMPERED  {job.relpath()}: {problem}")
+                bad += bool(problems)
+    if args.verify:
+        print(f"verify: {bad} finished job(s) whose files do not match their manifest")
+        return 1 if bad else 0
     return 0
 
 
@@ -361,6 +371,9 @@ def main(argv: list[str] | None = None) -> int:
     st.add_argument("--episodes", type=_positive_int)
     st.add_argument("--results", default="results", type=_results_root)
     st.add_argument("-v", "--verbose", action="store_true", help="one line per job")
+    st.add_argument(
+        "--verify", action="store_true", help="check finished jobs' files against their SHA-256"
+    )
     ro = sub.add_parser(
         "rollouts", help="reference scores and greedy trajectories the figures need"
     )

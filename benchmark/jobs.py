@@ -14,6 +14,7 @@ import hashlib
 import io
 import json
 import os
+import pickle
 import platform
 import re
 import time
@@ -196,7 +197,13 @@ def load_policy(path: str | Path) -> tuple[Any, dict[str, Any]]:
     algorithm object (weights loaded) and the job's config."""
     import torch
 
-    blob = torch.load(path, map_location="cpu", weights_only=False)
+    try:  # weights_only: tensors and plain types only, so loading runs no code
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        raise ValueError(
+            f"{path}: refused to load: it holds more than tensors and plain values, and "
+            f"unpickling it could run code ({str(exc).splitlines()[0]})"
+        ) from None
     config = blob["config"]
     algo_cls, algo_config, loop = job_parts(config)
     agent = make_agent(algo_cls, algo_config, config["env"], config["seeds"], loop.env_options)

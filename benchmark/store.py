@@ -17,6 +17,7 @@ so a killed runner leaves either a whole file or none. A lock is taken with
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import platform
@@ -35,6 +36,14 @@ PACKAGES = ("torch", "numpy", "gymnasium", "pettingzoo", "scipy", "pandas", "mat
 
 class StoreError(RuntimeError):
     """A results folder that cannot be used as asked (e.g. written by another config)."""
+
+
+CHECKED_FILES = ("config.json", "train.csv", "eval.csv", "timing.csv", "policy.pt")
+"""The files of a job whose SHA-256 the manifest records (``manifest["files"]``)."""
+
+
+def sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
 def atomic_write(path: Path, data: bytes) -> None:
@@ -158,6 +167,25 @@ class ResultsStore:
                 return folder
         return None
 
+    def verify(self, job: Job) -> list[str]:
+        """What no longer matches the manifest's SHA-256 of a finished job's files: a missing
+        file, a changed one (edited or truncated), or a manifest without checksums."""
+        folder = self.job_dir(job)
+        try:
+            recorded = json.loads((folder / "manifest.json").read_text()).get("files")
+        except (OSError, json.JSONDecodeError) as exc:
+            return [f"manifest.json unreadable ({exc})"]
+        if not recorded:
+            return ["manifest.json records no checksums (written before they were recorded)"]
+        problems = []
+        for name, digest in sorted(recorded.items()):
+            path = folder / name
+            if not path.is_file():
+                problems.append(f"{name} missing")
+            elif sha256(path.read_bytes()) != digest:
+                problems.append(f"{name} changed since it was written (edited or truncated)")
+        return problems
+
     # ------------------------------------------------------------------ locking
     def _read_lock(self, path: Path) -> dict[str, Any] | None:
         try:
@@ -224,6 +252,7 @@ class ResultsStore:
         folder = self.job_dir(job)
         for name, data in output.files.items():
             atomic_write(folder / name, data)
+        files = {name: sha256((folder / name).read_bytes()) for name in CHECKED_FILES}
         manifest = {
             "job": job.hash,
             "experiment": job.experiment,
@@ -244,6 +273,7 @@ class ResultsStore:
             "argv": sys.argv,
             "packages": package_versions(),
             "git": git_commit(),
+            "files": files,
             **extra,
         }
         atomic_write(folder / "manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
@@ -260,6 +290,7 @@ class ResultsStore:
             label=job.label,
             copied_from=str(source.relative_to(self.root)),
             runner_pid=os.getpid(),
+            files={name: sha256((folder / name).read_bytes()) for name in CHECKED_FILES},
         )
         atomic_write(folder / "manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
         atomic_write(folder / "DONE", b"")

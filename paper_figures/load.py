@@ -31,6 +31,7 @@ config.json ``env_options``. Their trajectories (``trajectories/multi_<label>.js
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -161,9 +162,29 @@ def assign_display(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+DRAWN_FILES = ("config.json", "train.csv", "eval.csv")
+"""The files of a job the figures and tables read; each must match its manifest checksum."""
+
+
+def check_checksums(folder: Path, manifest: dict[str, Any]) -> None:
+    """ResultsError if a drawn file of the job no longer matches the SHA-256 its manifest
+    recorded when it was written (a store from before checksums has none to check)."""
+    recorded = manifest.get("files") or {}
+    for name in DRAWN_FILES:
+        if name in recorded:
+            digest = hashlib.sha256((folder / name).read_bytes()).hexdigest()
+            if digest != recorded[name]:
+                raise ResultsError(
+                    f"{folder / name} does not match the checksum its manifest recorded (edited "
+                    "or truncated); nothing is drawn from a tampered store: check it with "
+                    "'python -m benchmark status --verify'"
+                )
+
+
 def _job_frames(folder: Path, root: Path) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame]:
     config = read_json(folder / "config.json")
     manifest = read_json(folder / "manifest.json")
+    check_checksums(folder, manifest)
     for key in ("experiment", "label", "env"):
         if key not in config:
             raise ResultsError(f"{folder / 'config.json'} has no {key!r}")

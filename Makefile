@@ -16,6 +16,9 @@ PAPER        := fig3 fig4
 RESULTS      ?= results
 WORKERS      ?=
 RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS))
+# make reproduce / reproduce-paper refuse a dirty work tree (committed results come from one
+# clean commit); ALLOW_DIRTY=1 runs anyway and the report names the dirty jobs.
+CLEAN_FLAG   := $(if $(ALLOW_DIRTY),,--require-clean)
 FIGURES      ?= paper_figures/output
 
 install: $(STAMP)
@@ -56,13 +59,13 @@ bench: $(STAMP)
 ## reproduce: every experiment, then figures, tables and results/report.md (resumable:
 ## rerun after an interruption and finished jobs are kept)
 reproduce: $(STAMP)
-	$(PY) -m benchmark run $(EXPERIMENTS) $(RUN_FLAGS)
+	$(PY) -m benchmark run $(EXPERIMENTS) $(RUN_FLAGS) $(CLEAN_FLAG)
 	$(MAKE) --no-print-directory artefacts
 	$(PY) -m paper_figures readme --results $(RESULTS)
 
 ## reproduce-paper: what the paper's Figs. 3-5 need (fig3, fig4), then figures and tables
 reproduce-paper: $(STAMP)
-	$(PY) -m benchmark run $(PAPER) $(RUN_FLAGS)
+	$(PY) -m benchmark run $(PAPER) $(RUN_FLAGS) $(CLEAN_FLAG)
 	$(MAKE) --no-print-directory artefacts
 	$(PY) -m paper_figures readme --results $(RESULTS)
 

@@ -153,6 +153,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     from benchmark.runner import run_jobs
     from benchmark.store import ResultsStore
 
+    if args.require_clean:
+        from benchmark.store import git_commit
+
+        state = git_commit()
+        if state["dirty"] is not False:
+            why = "not a git checkout" if state["dirty"] is None else "uncommitted changes"
+            raise ValueError(
+                f"the code's work tree has {why} (commit {state['commit']}): results must come "
+                "from one clean commit; commit first, or run without --require-clean "
+                "(make: ALLOW_DIRTY=1) and the report will name the dirty jobs"
+            )
     loaded = [experiments.load(name) for name in args.experiment]  # all validated first
     loaded = [e.only(args.only).shrunk(args.seeds, args.episodes) for e in loaded]
     store = ResultsStore(args.results)
@@ -364,6 +375,11 @@ def main(argv: list[str] | None = None) -> int:
         "--results", default="results", type=_results_root, help="results root (default results/)"
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
+    r.add_argument(
+        "--require-clean",
+        action="store_true",
+        help="refuse to start unless the code's git work tree is clean (make reproduce)",
+    )
     sub.add_parser("list", help="list experiments, envs and algorithms")
     st = sub.add_parser("status", help="done / running / missing jobs per experiment")
     st.add_argument("experiment", nargs="*")

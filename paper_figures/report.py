@@ -61,6 +61,67 @@ def _packages(runs: pd.DataFrame) -> list[str]:
     return [f"{name} {' / '.join(sorted(v))}" for name, v in sorted(versions.items())]
 
 
+def code_state(runs: pd.DataFrame) -> list[str]:
+    """The headline of the provenance: one clean commit for every job, or a loud warning
+    naming every commit and each job trained from a dirty work tree."""
+    by_commit = runs.groupby(["commit", "dirty"], sort=True).size()
+    if len(by_commit) == 1 and by_commit.index[0][0] and not by_commit.index[0][1]:
+        commit = by_commit.index[0][0]
+        return [
+            f"**Every one of the {len(runs)} jobs was trained at one clean commit, `{commit}`.**"
+        ]
+    lines = [
+        f"> **WARNING: these {len(runs)} jobs do not come from one clean commit.** Commits "
+        "(jobs trained at each):",
+    ]
+    for (commit, dirty), count in by_commit.items():
+        state = " with uncommitted changes (dirty)" if dirty else ""
+        lines.append(f"> - `{commit or 'unknown'}`{state}: {count} job(s)")
+    dirty = runs[runs["dirty"].astype(bool)]
+    if len(dirty):
+        lines.append("> Jobs from a dirty work tree:")
+        for _, r in dirty.sort_values(["experiment", "env", "label"]).iterrows():
+            lines.append(f"> - {r['experiment']} / {env_name(r['env'])} / {r['label']}")
+    return lines
+
+
+def run_log(root: Path) -> list[dict]:
+    """The entries of ``<results>/run_log.jsonl`` (one per ``benchmark run``), oldest first."""
+    path = root / "run_log.jsonl"
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def runs_section(root: Path) -> str:
+    """The wall time, worker count and core utilisation of every ``benchmark run``."""
+    entries = run_log(root)
+    if not entries:
+        return ""
+    header = ["experiments", "started", "wall time", "workers", "busy", "seed-episodes", "commit"]
+    rows = []
+    for e in entries:
+        git = e.get("git") or {}
+        commit = f"{str(git.get('commit') or '')[:12]}{' (dirty)' if git.get('dirty') else ''}"
+        rows.append(
+            [
+                str(e["experiments"]),
+                str(e["started"]),
+                f"{e['wall_s'] / 60:.1f} min",
+                str(e["workers"]),
+                f"{100 * e['utilisation']:.0f}%",
+                f"{e['seed_episodes_trained']:,}",
+                commit,
+            ]
+        )
+    return (
+        "## Runs\n\nEvery `python -m benchmark run` into this store (`run_log.jsonl`): wall time, "
+        "workers, the share of the workers' time spent training (busy), seed-episodes "
+        "trained (copied jobs not counted) and commit; "
+        f"{entries[-1]['cpu_count']} CPUs.\n\n" + markdown_table(header, rows)
+    )
+
+
 def provenance(results: Results) -> str:
     runs = results.runs
     commits = sorted(
@@ -75,6 +136,8 @@ def provenance(results: Results) -> str:
         refs = "absent (raw success rates, no steps ratio)"
     lines = [
         "## Provenance",
+        "",
+        *code_state(runs),
         "",
         f"- finished jobs: {len(runs)} in {len(experiments(results))} experiment(s)",
         f"- git commit: {', '.join(commits) if commits else 'n/a'}",
@@ -204,6 +267,7 @@ def build_report(results: Results, figures_dir: Path, path: Path | None = None) 
         "`python -m paper_figures report` from the results store alone.",
         "",
         provenance(results),
+        *[section for section in (runs_section(results.root),) if section],
         figures_section(Path(figures_dir), path),
         multi_agent_section(results, Path(figures_dir), path),
         "## Summary",

@@ -403,3 +403,16 @@ def test_jobs_run_dearest_first_and_the_run_is_logged(tmp_path: Path) -> None:
     assert entry["experiments"] == "two" and entry["ran"] == 2 and entry["workers"] == 1
     assert 0 < entry["utilisation"] <= 1 and entry["seed_episodes_trained"] == 2 * 2  # 2 x 1 seed
     assert set(entry["git"]) == {"commit", "dirty"}
+
+
+@pytest.mark.parametrize("dirty", [True, None])
+def test_require_clean_refuses_a_dirty_tree(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], dirty
+) -> None:
+    import benchmark.store
+
+    monkeypatch.setattr(benchmark.store, "git_commit", lambda: {"commit": "abc", "dirty": dirty})
+    code = main(["run", "tiny", "--results", str(tmp_path / "r"), "--require-clean"])
+    err = capsys.readouterr().err
+    assert code == 2 and "one clean commit" in err and "ALLOW_DIRTY=1" in err
+    assert not (tmp_path / "r").exists()

@@ -1,0 +1,65 @@
+"""The report's provenance headline: one clean commit for every job, or a loud warning
+naming every commit and the jobs trained from a dirty work tree; the runs section reads
+run_log.jsonl."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from synthetic_store import paper_like_store, write_job
+
+from paper_figures.load import load_results
+from paper_figures.report import code_state, provenance, runs_section
+
+CLEAN = "0123456789abcdef0123456789abcdef01234567"
+
+
+def test_one_clean_commit_is_stated(tmp_path: Path) -> None:
+    results = load_results(paper_like_store(tmp_path))
+    (line,) = code_state(results.runs)
+    n = len(results.runs)
+    assert line == f"**Every one of the {n} jobs was trained at one clean commit, `{CLEAN}`.**"
+    assert line in provenance(results)
+
+
+def test_mixed_commits_and_dirty_jobs_are_named(tmp_path: Path) -> None:
+    root = paper_like_store(tmp_path)
+    other = {"git": {"commit": "f" * 40, "dirty": True}}
+    write_job(
+        root,
+        "fig4",
+        "PAMDP/UAVNav-v0",
+        "HER-PDQN m=64",
+        [0, 1],
+        her=("future", 64),
+        success=lambda s, e: 0.5,
+        extra_manifest=other,
+    )
+    text = "\n".join(code_state(load_results(root).runs))
+    assert text.startswith("> **WARNING")
+    assert (
+        f"`{CLEAN}`: " in text
+        and f"`{'f' * 40}` with uncommitted changes (dirty): 1 job(s)" in text
+    )
+    assert "> - fig4 / UAVNav-v0 / HER-PDQN m=64" in text
+
+
+def test_runs_section_from_the_run_log(tmp_path: Path) -> None:
+    assert runs_section(tmp_path) == ""
+    entry = {
+        "experiments": "fig3+fig4",
+        "started": "2026-12-15T10:00:00+00:00",
+        "wall_s": 300.0,
+        "workers": 2,
+        "utilisation": 0.95,
+        "seed_episodes_trained": 20000,
+        "cpu_count": 2,
+        "git": {"commit": CLEAN, "dirty": False},
+    }
+    (tmp_path / "run_log.jsonl").write_text(json.dumps(entry) + "\n")
+    text = runs_section(tmp_path)
+    assert (
+        "| fig3+fig4 | 2026-12-15T10:00:00+00:00 | 5.0 min | 2 | 95% | 20,000 | 0123456789ab |"
+        in text
+    )

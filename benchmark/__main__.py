@@ -8,6 +8,7 @@
     python -m benchmark rollouts                 # references + trajectories for the figures
     python -m benchmark references               # scripted / random first episodes per env
     python -m benchmark check pkg.module:MyAlgo  # the algorithm contract on any class
+    python -m benchmark reproduce my.toml        # run + rollouts + paper_figures all
     python -m benchmark diagnose --env ...       # what a run explores (docs/envs.md)
     python -m benchmark train --algo pdqn --her future:4 --seeds 0-9 --episodes 200
 
@@ -170,6 +171,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     for exp in loaded:
         for job in exp.jobs():
             store.check_config(job)
+    for exp in loaded:
+        for warning in (w for run in exp.runs for w in run.warnings()):
+            print(f"warning: {exp.name}: {warning}", file=sys.stderr)
+        stale_folders(store, exp, prune=args.prune)
+        store.write_styles(exp)
+        if not args.only:
+            store.remember_shrink(exp.name, args.seeds, args.episodes)
     jobs = [job for exp in loaded for job in exp.jobs()]
     name = "+".join(exp.name for exp in loaded)
     executor = make_executor(args.executor, args.workers, args.address)
@@ -185,6 +193,22 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"  failed: {job.describe()}: {message}", file=sys.stderr)
     failed = len(report.failed)
     return 1 if failed else 0
+
+
+def stale_folders(store: Any, exp: Any, prune: bool) -> None:
+    """Warn about (or with ``prune`` remove) run folders the experiment no longer has."""
+    import shutil
+
+    for folder in store.stale_runs(exp):
+        if prune:
+            shutil.rmtree(folder)
+            print(f"pruned {folder} (no run of {exp.name} has this env and label)")
+        else:
+            print(
+                f"warning: {folder}: no run of {exp.name} has this env and label any more (a "
+                "renamed label?); its jobs are still drawn: --prune removes the folder",
+                file=sys.stderr,
+            )
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -215,7 +239,16 @@ def cmd_status(args: argparse.Namespace) -> int:
 
     store = ResultsStore(args.results)
     names = args.experiment or experiments.available()
-    loaded = [experiments.load(n).shrunk(args.seeds, args.episodes) for n in names]
+    loaded = []
+    for name in names:
+        exp = experiments.load(name)
+        shrink = store.shrink(exp.name)
+        seeds = args.seeds if args.seeds is not None else shrink.get("seeds")
+        episodes = args.episodes if args.episodes is not None else shrink.get("episodes")
+        if shrink and args.seeds is None and args.episodes is None:
+            print(f"{exp.name}: this store ran it shrunk to {store.shrink_flags(exp.name)}")
+        loaded.append(exp.shrunk(seeds, episodes))
+        stale_folders(store, exp, prune=False)
     bad = 0
     for exp in loaded:
         states = [(job, store.status(job)) for job in exp.jobs()]
@@ -241,6 +274,7 @@ def cmd_status(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    from benchmark.store import ResultsStore
     from benchmark.summary import final_success_table
 
     table = final_success_table(args.results)
@@ -248,6 +282,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(f"no finished jobs under {args.results}/runs")
         return 0
     print(table.to_string(index=False))
+    store = ResultsStore(args.results)
+    for name in sorted(table["experiment"].unique()):
+        if store.shrink(name):
+            flags = store.shrink_flags(name)
+            print(f"note: {name} was run shrunk to {flags} (not the experiment's own budget)")
     return 0
 
 
@@ -295,6 +334,20 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     for path in write_diagnosis(Path(args.results), args.env, label.strip(), diag, settings):
         print(f"wrote {path}")
     return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``run``, then ``rollouts``, then ``python -m paper_figures all``: an experiment file's
+    whole pipeline in one command (what ``make reproduce`` does for the shipped ones)."""
+    import subprocess
+
+    code = cmd_run(args)
+    if code != 0:
+        return code
+    rollouts = argparse.Namespace(results=args.results, eval_goals=args.eval_goals)
+    cmd_rollouts(rollouts)
+    command = [sys.executable, "-m", "paper_figures", "all", "--results", args.results]
+    return subprocess.run([*command, "--out", args.out]).returncode
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -361,25 +414,44 @@ def main(argv: list[str] | None = None) -> int:
         epilog=__doc__,
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run experiments into the results store (resumable)")
-    r.add_argument("experiment", nargs="+", help="experiment names or paths to .toml files")
-    r.add_argument("--seeds", type=_positive_int, help="shrink: seeds 0..N-1 for every run")
-    r.add_argument("--episodes", type=_positive_int, help="shrink: N episodes for every run")
-    r.add_argument(
+    run_options = argparse.ArgumentParser(add_help=False)
+    run_options.add_argument(
+        "experiment", nargs="+", help="experiment names or paths to .toml files"
+    )
+    run_options.add_argument(
+        "--seeds", type=_positive_int, help="shrink: seeds 0..N-1 for every run"
+    )
+    run_options.add_argument(
+        "--episodes", type=_positive_int, help="shrink: N episodes for every run"
+    )
+    run_options.add_argument(
         "--only", action="append", metavar="LABEL", help="run only this run label (repeatable)"
     )
-    r.add_argument("--executor", default="local", choices=["local", "ray"])
-    r.add_argument("--workers", type=_positive_int, help="parallel jobs (default: cores)")
-    r.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")
-    r.add_argument(
+    run_options.add_argument("--executor", default="local", choices=["local", "ray"])
+    run_options.add_argument("--workers", type=_positive_int, help="parallel jobs (default: cores)")
+    run_options.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")
+    run_options.add_argument(
         "--results", default="results", type=_results_root, help="results root (default results/)"
     )
-    r.add_argument("--no-progress", action="store_true", help="no progress bars")
-    r.add_argument(
+    run_options.add_argument("--no-progress", action="store_true", help="no progress bars")
+    run_options.add_argument(
+        "--prune", action="store_true", help="remove run folders the experiment no longer has"
+    )
+    run_options.add_argument(
         "--require-clean",
         action="store_true",
         help="refuse to start unless the code's git work tree is clean (make reproduce)",
     )
+    sub.add_parser(
+        "run", parents=[run_options], help="run experiments into the results store (resumable)"
+    )
+    rr = sub.add_parser(
+        "reproduce",
+        parents=[run_options],
+        help="run, rollouts and paper_figures all: an experiment's whole pipeline",
+    )
+    rr.add_argument("--out", default="paper_figures/output", help="figure folder")
+    rr.add_argument("--eval-goals", type=_positive_int, default=100, help="for the references")
     sub.add_parser("list", help="list experiments, envs and algorithms")
     st = sub.add_parser("status", help="done / running / missing jobs per experiment")
     st.add_argument("experiment", nargs="*")
@@ -473,6 +545,7 @@ def main(argv: list[str] | None = None) -> int:
         "references": cmd_references,
         "diagnose": cmd_diagnose,
         "check": cmd_check,
+        "reproduce": cmd_reproduce,
         "regression": cmd_regression,
         "calibrate": cmd_calibrate,
     }

@@ -92,7 +92,7 @@ def algo_config(algo_cls: type, values: Mapping[str, Any], where: str) -> Any:
         if name not in fields:
             allowed = sorted(fields) or "none (it has no hyperparameters)"
             raise ConfigError(
-                f"{where}: {name}: {config_cls.__name__} has no field {name!r}; allowed: {allowed}"
+                f"{where}: {config_cls.__name__} has no field {name!r}; allowed: {allowed}"
             )
         try:
             kwargs[name] = coerce(value, hints[name])

@@ -27,6 +27,8 @@ Schema (every key but ``runs`` optional; a run may override the top-level keys):
     [[runs]]
     label = "HER-PDQN"                  # unique within the experiment; used in paths, plots
     algo = "pdqn"                       # registry name or "package.module:Class"
+    color = "#0072B2"                   # optional: its colour and line style in the figures
+    linestyle = "--"                    # ("-", "--", ":", "-.")
     her = "future:4"                    # or "none"; omitted = the algorithm's default
     [runs.params]                       # fields of the algorithm's Config
     lr_critic = 0.01
@@ -77,10 +79,15 @@ RUN_KEYS = (
     "seeds_per_job",
     "loop",
     "env_options",
+    "color",
+    "linestyle",
 )
 LOOP_KEYS = ("updates_per_episode", "eval_every", "eval_goals", "envs_per_member")
 OVERRIDABLE = ("seeds", "episodes", "seeds_per_job", "loop")
 LABEL_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 _.=+:/()-]*$")
+COLOR_RE = re.compile(r"^(#[0-9A-Fa-f]{6}|[a-z]+)$")
+LINESTYLES = ("-", "--", ":", "-.")
+"""Line styles a run may ask for (matplotlib's solid, dashed, dotted, dash-dot)."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +104,21 @@ class RunSpec:
     seeds_per_job: int
     loop: dict[str, int]
     env_options: dict[str, Any]
+    style: dict[str, str] = field(default_factory=dict)
+    """Optional ``color`` / ``linestyle`` of the run in the figures (never part of a job)."""
+
+    def warnings(self) -> list[str]:
+        """Settings that are valid but probably not meant (printed by ``benchmark run``)."""
+        out = []
+        eps = getattr(self.algo_config, "epsilon_episodes", None)
+        if eps is not None and self.episodes < eps:
+            last = self.algo_config.epsilon(self.episodes - 1)
+            out.append(
+                f"run {self.label!r}: {self.episodes} episodes is shorter than its epsilon "
+                f"schedule ({eps} episodes): exploration ends at epsilon {last:.3f}, never "
+                f"reaching epsilon_end {self.algo_config.epsilon_end}"
+            )
+        return out
 
 
 @dataclass(frozen=True)
@@ -307,6 +329,23 @@ def _run(raw: dict[str, Any], defaults: dict[str, Any], where: str, prefix: str)
     if "her" in raw:
         params["her"] = raw["her"]
     config = algo_config(algo_cls, params, f"{where}: {prefix}.params")
+    style = {}
+    if "color" in raw:
+        color = _typed(raw, "color", str, where, f"{prefix}.", "")
+        if not COLOR_RE.match(color):
+            raise ConfigError(
+                f"{where}: {prefix}.color: {color!r} must be '#rrggbb' or a matplotlib colour "
+                "name (e.g. 'teal')"
+            )
+        style["color"] = color
+    if "linestyle" in raw:
+        linestyle = _typed(raw, "linestyle", str, where, f"{prefix}.", "")
+        if linestyle not in LINESTYLES:
+            raise ConfigError(
+                f"{where}: {prefix}.linestyle: {linestyle!r} is not allowed; choose one of "
+                f"{list(LINESTYLES)}"
+            )
+        style["linestyle"] = linestyle
     seeds_per_job = own["seeds_per_job"] or len(own["seeds"])
     return RunSpec(
         label=label,
@@ -318,6 +357,7 @@ def _run(raw: dict[str, Any], defaults: dict[str, Any], where: str, prefix: str)
         seeds_per_job=min(seeds_per_job, len(own["seeds"])),
         loop=own["loop"],
         env_options=own["env_options"],
+        style=style,
     )
 
 

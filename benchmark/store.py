@@ -29,7 +29,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from benchmark.jobs import Job, JobOutput, canonical_json
+from benchmark.jobs import Job, JobOutput, canonical_json, slug
 
 PACKAGES = ("torch", "numpy", "gymnasium", "pettingzoo", "scipy", "pandas", "matplotlib")
 
@@ -185,6 +185,50 @@ class ResultsStore:
             elif sha256(path.read_bytes()) != digest:
                 problems.append(f"{name} changed since it was written (edited or truncated)")
         return problems
+
+    # ------------------------------------------------------------------ bookkeeping
+    def write_styles(self, experiment: Any) -> None:
+        """``runs/<experiment>/<env>/<label>/style.json`` with each run's ``color`` /
+        ``linestyle`` (the figures read it); removed for a run that sets none. Not part of
+        any job: restyling a run retrains nothing."""
+        for run in experiment.runs:
+            for env in run.envs:
+                path = self.root / "runs" / experiment.name / slug(env) / slug(run.label)
+                if run.style:
+                    atomic_write(path / "style.json", (json.dumps(run.style) + "\n").encode())
+                else:
+                    (path / "style.json").unlink(missing_ok=True)
+
+    def stale_runs(self, experiment: Any) -> list[Path]:
+        """Run folders of ``experiment`` whose run (env, label) the experiment no longer has,
+        e.g. after a label was renamed; their jobs would still be drawn."""
+        wanted = {(slug(env), slug(run.label)) for run in experiment.runs for env in run.envs}
+        base = self.root / "runs" / experiment.name
+        if not base.is_dir():
+            return []
+        return sorted(
+            folder
+            for folder in base.glob("*/*")
+            if folder.is_dir() and (folder.parent.name, folder.name) not in wanted
+        )
+
+    def remember_shrink(self, name: str, seeds: int | None, episodes: int | None) -> None:
+        """Record (or forget) the ``--seeds`` / ``--episodes`` an experiment was run with, so
+        ``status`` and ``report`` of the store use and state them."""
+        path = self.root / "runs" / name / "shrink.json"
+        if seeds is None and episodes is None:
+            path.unlink(missing_ok=True)
+        else:
+            atomic_write(path, (json.dumps({"seeds": seeds, "episodes": episodes}) + "\n").encode())
+
+    def shrink(self, name: str) -> dict[str, int | None]:
+        """The shrink ``remember_shrink`` recorded for experiment ``name`` (none: {})."""
+        path = self.root / "runs" / name / "shrink.json"
+        return json.loads(path.read_text()) if path.is_file() else {}
+
+    def shrink_flags(self, name: str) -> str:
+        """The recorded shrink as the CLI flags that gave it (``"--seeds 2 --episodes 3"``)."""
+        return " ".join(f"--{k} {v}" for k, v in self.shrink(name).items() if v is not None)
 
     # ------------------------------------------------------------------ locking
     def _read_lock(self, path: Path) -> dict[str, Any] | None:

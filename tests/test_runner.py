@@ -416,3 +416,39 @@ def test_require_clean_refuses_a_dirty_tree(
     err = capsys.readouterr().err
     assert code == 2 and "one clean commit" in err and "ALLOW_DIRTY=1" in err
     assert not (tmp_path / "r").exists()
+
+
+def test_bookkeeping_styles_stale_folders_shrink_and_warnings(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    styled = TWO_JOBS.format(episodes=2, updates=1).replace(
+        'label = "HER-PDQN"', 'label = "HER-PDQN"\ncolor = "#112233"\nlinestyle = "--"'
+    )
+    exp_path = _write(tmp_path / "two.toml", styled)
+    results = tmp_path / "results"
+    args = ["run", str(exp_path), "--results", str(results), "--workers", "1", "--no-progress"]
+    assert main([*args, "--seeds", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "2 episodes is shorter than its epsilon schedule (50 episodes)" in err
+    run_dir = results / "runs" / "two" / "UAVNav-v0" / "HER-PDQN"
+    assert json.loads((run_dir / "style.json").read_text()) == {
+        "color": "#112233",
+        "linestyle": "--",
+    }
+    # status remembers the shrink the store was run with
+    assert main(["status", str(exp_path), "--results", str(results)]) == 0
+    out = capsys.readouterr().out
+    assert "ran it shrunk to --seeds 1\n" in out and "done   1" in out
+    assert main(["report", "--results", str(results)]) == 0
+    assert "note: two was run shrunk to --seeds 1 (not the experiment" in capsys.readouterr().out
+    # a renamed label leaves a stale folder: warned about, then pruned
+    renamed = _write(tmp_path / "two.toml", styled.replace('label = "HER-PDQN"', 'label = "New"'))
+    assert main([*args, "--seeds", "1"]) == 0
+    err = capsys.readouterr().err
+    assert f"{run_dir}: no run of two has this env and label" in err and "--prune" in err
+    assert run_dir.exists()
+    assert main(["run", str(renamed), "--results", str(results), "--seeds", "1", "--prune"]) == 0
+    assert not run_dir.exists() and (run_dir.parent / "New").exists()
+    bad = _write(tmp_path / "bad.toml", styled.replace('"#112233"', '"#12"'))
+    assert main(["run", str(bad), "--results", str(results)]) == 2
+    assert "must be '#rrggbb' or a matplotlib colour name" in capsys.readouterr().err

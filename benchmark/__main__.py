@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import platform
 import sys
 from datetime import UTC, datetime
 from pathlib import Path
@@ -119,6 +120,17 @@ def _results_root(text: str) -> str:
     return text
 
 
+def cpu_model() -> str:
+    """The CPU's model name (Linux ``/proc/cpuinfo``), else the platform's processor string."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
 def append_run_log(root: Path, name: str, started: str, report: Any) -> None:
     """One JSON line per ``run`` in ``<results>/run_log.jsonl``: what ran, how long, how busy
     the workers were, and from which commit (the report's timing section reads it)."""
@@ -141,6 +153,8 @@ def append_run_log(root: Path, name: str, started: str, report: Any) -> None:
         "failed": len(report.failed),
         "seed_episodes_trained": sum(j.seed_episodes for j in report.ran),
         "cpu_count": os.cpu_count(),
+        "cpu_model": cpu_model(),
+        "platform": platform.platform(),
         "git": git_commit(),
     }
     root.mkdir(parents=True, exist_ok=True)

@@ -15,6 +15,8 @@ import numpy as np
 from envs.dynamics import UAVDynamics
 
 OBSERVATION_MODES = ("full", "position")
+CRASH_RULES = ("end", "stop")
+START_MODES = ("centre", "random")
 MAX_DRAWS = 10_000
 """Rejection-sampling budget per goal or obstacle; options that exhaust it are refused."""
 
@@ -33,6 +35,15 @@ class UAVNavConfig:
     """Reward of the step that leaves the field or hits an obstacle; the episode then ends.
     The default equals minus the 100-step limit, so a crash never returns more than a timeout;
     ``-1.0`` is the paper-literal behaviour (the episode just ends)."""
+    crash_rule: str = "end"
+    """What touching an obstacle or the field edge does: ``"end"`` ends the episode with
+    ``crash_reward`` (the v0 envs); ``"stop"`` stops the UAV where it was before the step
+    (speed and turn rate 0) and the episode goes on, the step costing -1 like any other
+    (``info["blocked"]``; ``crash_reward`` unused)."""
+    start_mode: str = "centre"
+    """``"centre"``: every episode starts at (0, 0) facing up, at rest (the paper's);
+    ``"random"``: at a position uniform in the field (10 m from its edge, 5 m clear of any
+    obstacle) with a uniform heading, at rest; the goal is then drawn away from that start."""
     field_half_size: float = 100.0
     """The field is the square [-h, h]^2 (m)."""
     goal_radius: float = 10.0
@@ -47,6 +58,14 @@ class UAVNavConfig:
             raise ValueError(
                 f"observation_mode={self.observation_mode!r} is not allowed; "
                 f"choose one of {OBSERVATION_MODES}"
+            )
+        if self.crash_rule not in CRASH_RULES:
+            raise ValueError(
+                f"crash_rule={self.crash_rule!r} is not allowed; choose one of {CRASH_RULES}"
+            )
+        if self.start_mode not in START_MODES:
+            raise ValueError(
+                f"start_mode={self.start_mode!r} is not allowed; choose one of {START_MODES}"
             )
         if not isinstance(self.require_stop, bool):
             raise ValueError(f"require_stop must be a bool, got {self.require_stop!r}")

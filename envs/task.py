@@ -27,6 +27,10 @@ from envs.dynamics import ACTION_NAMES, step_uav
 PARAMETER_UNITS = ("angular acceleration, rad/s^2", "acceleration, m/s^2")
 START_POSITION = (0.0, 0.0)
 START_HEADING = math.pi / 2  # facing straight up (+y)
+START_EDGE_MARGIN = 10.0
+"""A random start (``start_mode="random"``) lies this far inside the field edge (m)."""
+START_OBSTACLE_MARGIN = 5.0
+"""... and this far from any fixed obstacle (m)."""
 
 
 class NavTask:
@@ -46,6 +50,9 @@ class NavTask:
         self.speed = np.zeros(num)
         self.turn_rate = np.zeros(num)
         self.goal = np.zeros((num, 2))
+        self.start = np.tile(np.asarray(START_POSITION, dtype=np.float64), (num, 1))
+        """float64 [B, 2]: each copy's start of its current episode."""
+        self.start_heading = np.full(num, START_HEADING)
         self.circles = self.fixed_circles()
         self.rects = self.fixed_rects()
         self._param_high = np.array(self.dyn.parameter_bounds, dtype=np.float32)
@@ -76,21 +83,21 @@ class NavTask:
 
     def sample_layout(self, rng: np.random.Generator, i: int) -> np.ndarray:
         """Draw copy ``i``'s episode (goal, and obstacles in subclasses); return the goal [2]."""
-        return self.sample_goal(rng, *self.layout(i))
+        return self.sample_goal(rng, self.start[i], *self.layout(i))
 
     def sample_goal(
         self,
         rng: np.random.Generator,
+        start: np.ndarray,
         circles: np.ndarray,
         rects: np.ndarray,
         region: Callable[[np.ndarray], bool] | None = None,
         max_draws: int = MAX_DRAWS,
     ) -> np.ndarray:
-        """A goal uniform in the field (and in ``region``, if given), outside the start's
-        target area and with its whole target area clear of obstacles. RuntimeError if
+        """A goal uniform in the field (and in ``region``, if given), outside the target area
+        around ``start`` [2] and with its whole target area clear of obstacles. RuntimeError if
         ``max_draws`` candidates all fail."""
         h, r = self.cfg.field_half_size, self.cfg.goal_radius
-        start = np.asarray(START_POSITION)
 
         def valid(goal: np.ndarray) -> bool:
             return (
@@ -241,12 +248,37 @@ class NavTask:
         return f"Allowed: (k, (x_turn, x_forward)) with k in {{0: turn, 1: forward}}; {bounds}."
 
     # ------------------------------------------------------------------ episode
+    def start_obstacles(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """The obstacles a random start keeps clear of: copy ``i``'s fixed ones. Variants that
+        draw obstacles per episode override this (they draw them clear of the start)."""
+        return self.layout(i)
+
+    def sample_start(self, rng: np.random.Generator, i: int) -> tuple[np.ndarray, float]:
+        """With ``start_mode="random"``: copy ``i``'s start position, uniform in the field 10 m
+        from its edge and 5 m clear of its fixed obstacles, and a uniform heading."""
+        edge = self.cfg.field_half_size - START_EDGE_MARGIN
+        circles, rects = self.start_obstacles(i)
+
+        def clear(p: np.ndarray) -> bool:
+            q = p[None, :]
+            return not (
+                geometry.points_in_circles(q, circles[None], margin=START_OBSTACLE_MARGIN)[0]
+                or geometry.points_in_rects(q, rects[None], margin=START_OBSTACLE_MARGIN)[0]
+            )
+
+        draw = lambda: rng.uniform(-edge, edge, size=2)  # noqa: E731
+        start = rejection_sample(draw, clear, "a start", self.cfg)
+        return start, float(rng.uniform(-math.pi, math.pi))
+
     def reset(self, idx: np.ndarray, rngs: Sequence[np.random.Generator]) -> None:
-        """Start a new episode in copies ``idx`` (int64 [n]), drawing from ``rngs`` [n]."""
+        """Start a new episode in copies ``idx`` (int64 [n]), drawing from ``rngs`` [n]: the
+        start (``start_mode="random"`` only), then the goal and layout."""
         for i, rng in zip(idx.tolist(), rngs, strict=True):
+            if self.cfg.start_mode == "random":
+                self.start[i], self.start_heading[i] = self.sample_start(rng, i)
             self.goal[i] = self.sample_layout(rng, i)
-        self.pos[idx] = START_POSITION
-        self.heading[idx] = START_HEADING
+        self.pos[idx] = self.start[idx]
+        self.heading[idx] = self.start_heading[idx]
         self.speed[idx] = 0.0
         self.turn_rate[idx] = 0.0
 
@@ -254,19 +286,27 @@ class NavTask:
         """Advance all copies by one step with validated actions (see ``parse_actions``).
 
         Returns reward float64 [B], terminated bool [B] and info ``{"is_success", "crashed"}``
-        (bool [B]). A crash (leaving the field, touching an obstacle) is judged on the whole
-        segment flown in the step, so a fast UAV cannot pass through an obstacle.
+        (bool [B]; with ``crash_rule="stop"`` also ``"blocked"``). A crash (leaving the field,
+        touching an obstacle) is judged on the whole segment flown in the step, so a fast UAV
+        cannot pass through an obstacle.
         """
         old = self.pos
         self.pos, self.heading, self.speed, self.turn_rate = step_uav(
             old, self.heading, self.speed, self.turn_rate, k, param, self.dyn
         )
-        crashed = (
+        hit = (
             geometry.outside_field(self.pos, self.cfg.field_half_size)
             | geometry.segment_hits_circles(old, self.pos, self.circles)
             | geometry.segment_hits_rects(old, self.pos, self.rects)
         )
-        info = {"crashed": crashed}
+        if self.cfg.crash_rule == "stop":  # stopped where it was; the episode goes on
+            self.pos[hit] = old[hit]
+            self.speed[hit] = 0.0
+            self.turn_rate[hit] = 0.0
+            info = {"crashed": np.zeros_like(hit), "blocked": hit}
+        else:
+            info = {"crashed": hit}
+        crashed = info["crashed"]
         achieved, desired = self.achieved_goal(), self.desired_goal()
         # The same rules HER calls: step() and relabelling can never disagree.
         reward, terminated = self.outcome(achieved, desired, info)

@@ -143,7 +143,7 @@ class UAVNavEnv(GoalEnvMethods, gym.Env):
             self._trail.append(self._task.pos[0].copy())
         if self.render_mode == "human":
             self.render()
-        step_info = {"is_success": bool(info["is_success"][0]), "crashed": bool(info["crashed"][0])}
+        step_info = {key: bool(value[0]) for key, value in info.items()}
         return self._obs(), float(reward[0]), bool(terminated[0]), False, step_info
 
     def _obs(self) -> dict[str, np.ndarray]:

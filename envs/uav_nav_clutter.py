@@ -10,7 +10,7 @@ import numpy as np
 
 from envs import geometry
 from envs.config import UAVNavConfig, check_number, rejection_sample
-from envs.task import START_POSITION, NavTask
+from envs.task import NavTask
 from envs.uav_nav import UAVNavEnv
 from envs.vector import UAVNavVectorEnv
 
@@ -54,10 +54,14 @@ class ClutterTask(NavTask):
     def fixed_circles(self) -> np.ndarray:
         return np.zeros((self.num, self.cfg.n_obstacles, 3))
 
+    def start_obstacles(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """None: the discs are drawn after the start, clear of it (``START_CLEARANCE``)."""
+        return geometry.NO_CIRCLES[0], self.rects[0]
+
     def sample_layout(self, rng: np.random.Generator, i: int) -> np.ndarray:
         cfg = self.cfg
         h = cfg.field_half_size
-        start = np.asarray(START_POSITION)
+        start = self.start[i]
         circles = self.circles[i]
 
         def draw() -> np.ndarray:
@@ -73,7 +77,7 @@ class ClutterTask(NavTask):
             for j in range(cfg.n_obstacles):
                 circles[j] = rejection_sample(draw, clear_of_start, "an obstacle", cfg)
             try:
-                return self.sample_goal(rng, circles, self.rects[0], max_draws=GOAL_DRAWS)
+                return self.sample_goal(rng, start, circles, self.rects[0], max_draws=GOAL_DRAWS)
             except RuntimeError:
                 continue
         raise RuntimeError(

@@ -51,6 +51,7 @@ class WallTask(NavTask):
     def sample_goal(
         self,
         rng: np.random.Generator,
+        start: np.ndarray,
         circles: np.ndarray,
         rects: np.ndarray,
         region: Callable[[np.ndarray], bool] | None = None,
@@ -63,7 +64,7 @@ class WallTask(NavTask):
         def side(goal: np.ndarray) -> bool:
             return (goal[1] > WALL_Y[1]) == behind and (region is None or region(goal))
 
-        return super().sample_goal(rng, circles, rects, region=side, max_draws=max_draws)
+        return super().sample_goal(rng, start, circles, rects, region=side, max_draws=max_draws)
 
 
 class UAVNavWallEnv(UAVNavEnv):

@@ -17,15 +17,35 @@ from paper_figures import metrics, stats, style
 from paper_figures.formatting import env_name
 from paper_figures.load import Results
 from paper_figures.plotting import Skip, experiment_view, styled
+from paper_figures.run_styles import RunStyle, StyledRun, assign, explicit, report
+from paper_figures.views import View
 
 REFERENCE_RUN = "HER-PDQN"
 """The algorithm whose probability of improvement over the others is shown."""
 
 
-def _interval_plot(ax: Axes, names: list[str], values: list[tuple[float, float, float]]) -> None:
+def display_styles(view: View, names: list[str], figure: str) -> dict[str, RunStyle]:
+    """The style of each display name of ``view`` (its label's style.json, else the built-in
+    or a free palette colour; :mod:`paper_figures.run_styles`)."""
+    runs = []
+    for name in names:
+        label = str(view.runs.loc[view.runs["display"] == name, "label"].iloc[0])
+        colour, linestyle = explicit(view.runs, label)
+        runs.append(StyledRun(name, name=label, colour=colour, linestyle=linestyle))
+    styles, warnings = assign(runs)
+    report(figure, warnings)
+    return styles
+
+
+def _interval_plot(
+    ax: Axes,
+    names: list[str],
+    values: list[tuple[float, float, float]],
+    styles: dict[str, RunStyle],
+) -> None:
     ys = np.arange(len(names))[::-1]
     for y, name, (point, lo, hi) in zip(ys, names, values, strict=True):
-        c = style.colour(name)
+        c = styles[name].colour
         ax.plot([lo, hi], [y, y], color=c, lw=4, alpha=0.45, solid_capstyle="butt")
         ax.plot([point], [y], marker="|", color=c, markersize=10, mew=1.5)
     ax.set_yticks(ys, names)
@@ -49,6 +69,8 @@ def aggregate(
     names = list(scores.matrices)
     if not names:
         raise Skip(f"experiment '{experiment}': no algorithm with scores on every env")
+    name = f"aggregate_{experiment}"
+    styles = display_styles(view, names, name)
     score_label = "normalised score" if scores.normalised else "success rate"
     iqms = [
         stats.stratified_bootstrap_ci_named(scores.matrices[n], "iqm", metrics.rng(), metrics.REPS)
@@ -60,7 +82,7 @@ def aggregate(
     height = max(2.2, 0.28 * len(names) + 1.2) + 0.2 * math.ceil(len(names) / 5)  # + legend
     fig = style.figure(style.DOUBLE_COLUMN, height)
     axes = fig.subplots(1, 3 if show_poi else 2, width_ratios=[1, 1, 1.1][: 3 if show_poi else 2])
-    _interval_plot(axes[0], names, iqms)
+    _interval_plot(axes[0], names, iqms, styles)
     axes[0].set_xlabel(f"IQM of final {score_label}")
     axes[0].set_title("(a) IQM, 95% CI")
     if show_poi:
@@ -71,7 +93,7 @@ def aggregate(
             )
             for n in others
         ]
-        _interval_plot(axes[1], others, pois)
+        _interval_plot(axes[1], others, pois, styles)
         axes[1].axvline(0.5, color="black", lw=0.6, linestyle="--")
         axes[1].set_xlim(-0.02, 1.02)
         axes[1].set_xlabel(f"P({ref} > algorithm)")
@@ -83,16 +105,15 @@ def aggregate(
         prof, lo, hi = stats.performance_profile_ci(
             scores.matrices[n], taus, metrics.rng(), metrics.REPS
         )
-        c = style.colour(n)
+        c = styles[n].colour
         ax.fill_between(taus, lo, hi, color=c, alpha=0.2, linewidth=0)
-        ax.plot(taus, prof, color=c, linestyle=style.linestyle(n), label=n)
+        ax.plot(taus, prof, color=c, linestyle=styles[n].linestyle, label=n)
     ax.set_xlabel(f"final {score_label} τ")
     ax.set_ylabel("fraction of runs > τ")
     ax.set_ylim(-0.02, 1.02)
     ax.set_title(f"({'c' if show_poi else 'b'}) performance profiles")
     fig.legend(loc="outside lower center", ncol=min(len(names), 5))
     fig.suptitle(f"Experiment {experiment}: aggregate final scores over {len(scores.envs)} env(s)")
-    name = f"aggregate_{experiment}"
     paths = style.save(fig, out, name, formats)
     norm = (
         "normalised per env with references.csv (random policy = 0, scripted controller = 1)"

@@ -14,8 +14,10 @@ One row per claim, reading and measure:
   in the store) and the whole population of evaluation episodes of each reading's run.
 
 Claims 2 and 4 at sample time also list the ablation settings under which they hold
-(:mod:`paper_figures.ablations`). A claim without its data gets the verdict "no data"; a
-claim read from an including experiment (e.g. ``quick``) says so.
+(:mod:`paper_figures.ablations`). A claim without its data gets the verdict "no data" (why.md
+says what it needs) and is left out of claims.md / claims.csv (:func:`with_data`); if no
+claim has data, claims.md is the one line :data:`NO_CLAIMS`. A claim read from an including
+experiment (e.g. ``quick``) says so.
 """
 
 from __future__ import annotations
@@ -72,6 +74,12 @@ CLAIMS_HEADER = ["#", "claim", "reading", "measure", "measured", "verdict", "hol
 NOT_EVALUATED = "-"
 
 EPISODE_MEASURE = "one episode (fig5.json)"
+NO_CLAIMS = (
+    "No claim of the paper has data in this results store: the claims are checked on the runs "
+    "of experiments fig3, fig4 and her_readings (claim 4 also on trajectories/fig5.json and "
+    "the rollout files of those runs)."
+)
+"""claims.md (and the README's claims section) when no claim has data."""
 
 
 @dataclass(frozen=True)
@@ -337,8 +345,17 @@ def claims(results: Results, holds: dict[str, str] | None = None) -> list[Claim]
     ]
 
 
+def with_data(rows: Sequence[Claim]) -> list[Claim]:
+    """The claim rows with a verdict (those whose verdict is "no data" left out)."""
+    return [c for c in rows if c.verdict != NO_DATA]
+
+
 def claims_markdown(rows: Sequence[Claim]) -> str:
-    """The claims table, then each rule once and the notes."""
+    """The claims table of the rows with data, then each rule once and the notes;
+    :data:`NO_CLAIMS` if no row has data."""
+    rows = with_data(rows)
+    if not rows:
+        return NO_CLAIMS + "\n"
     lines = [markdown_table(CLAIMS_HEADER, [c.display_row() for c in rows]), "Rules:", ""]
     seen: list[tuple[str, str]] = []
     for c in rows:
@@ -359,8 +376,10 @@ def claims_markdown(rows: Sequence[Claim]) -> str:
 def write_claims(
     results: Results, out_dir: Path, rows: Sequence[Claim] | None = None
 ) -> list[Path]:
-    rows = list(rows) if rows is not None else claims(results)
-    md = "# Claims of the paper\n\n" + claims_markdown(rows)
+    """``claims.md`` and ``claims.csv`` of the rows with data (:func:`with_data`); a one-line
+    claims.md (:data:`NO_CLAIMS`) and a header-only claims.csv if no row has data."""
+    rows = with_data(rows if rows is not None else claims(results))
+    md = "# Claims of the paper\n\n" + claims_markdown(rows) if rows else NO_CLAIMS + "\n"
     return [
         write_text(out_dir / "claims.md", md),
         write_text(out_dir / "claims.csv", csv_text(CLAIMS_COLUMNS, [c.row() for c in rows])),

@@ -39,7 +39,9 @@ from paper_figures.plotting import (
     source_note,
     styled,
     success_axes,
+    view_styles,
 )
+from paper_figures.run_styles import RunStyle
 from paper_figures.views import View
 
 LONG_RUN = "P-DQN 1000"
@@ -64,7 +66,7 @@ HEIGHT = 2.5
 """Height (in) of a learning-curve figure; twice with the outcome row."""
 
 
-def _long_outcomes(ax, view: View, env: str, long: list[str]) -> None:
+def _long_outcomes(ax, view: View, env: str, long: list[str], styles: dict[str, RunStyle]) -> None:
     """Crash (solid) and timeout (dotted) rate of the long run(s)."""
     for label in long:
         for column, ls in (("crash_rate", "-"), ("timeout_rate", ":")):
@@ -72,13 +74,20 @@ def _long_outcomes(ax, view: View, env: str, long: list[str]) -> None:
             if curve.empty:
                 continue
             what = "crash" if column == "crash_rate" else "timeout"
-            band(ax, curve["episode"], curve["mean"], curve["std"], style.colour(label), ls,
+            band(ax, curve["episode"], curve["mean"], curve["std"], styles[label].colour, ls,
                  f"{display_name(view, label)}: {what}", clip=(0.0, 1.0))  # fmt: skip
     success_axes(ax)
     ax.set_ylabel("evaluation crash / timeout rate")
 
 
-def _learning_curves(view: View, env: str, main: list[str], long: list[str], title: str):
+def _learning_curves(
+    view: View,
+    env: str,
+    main: list[str],
+    long: list[str],
+    title: str,
+    styles: dict[str, RunStyle],
+):
     episodes = int(
         view.runs[view.runs["label"].isin(main) & (view.runs["env"] == env)]["episodes"].max()
     )
@@ -87,15 +96,15 @@ def _learning_curves(view: View, env: str, main: list[str], long: list[str], tit
     fig = style.figure(style.DOUBLE_COLUMN, HEIGHT * (2 if outcomes else 1))
     grid = fig.subplots(2 if outcomes else 1, panels, squeeze=False)
     axes = grid[0]
-    plot_return(axes[0], view, env, main, episodes)
+    plot_return(axes[0], view, env, main, styles, episodes)
     axes[0].set_title(f"(a) training return ({metrics.SMOOTH_WINDOW}-ep. moving avg.)")
     axes[0].set_xlim(0, max(episodes - 1, 1))
-    plot_success(axes[1], view, env, main)
+    plot_success(axes[1], view, env, main, styles)
     axes[1].set_title("(b) evaluation success")
     axes[1].set_xlim(0, max(episodes, 1))
     axes[1].legend(loc="best")
     if long:
-        plot_success(axes[2], view, env, long)
+        plot_success(axes[2], view, env, long, styles)
         long_eps = int(view.runs[view.runs["label"].isin(long)]["episodes"].max())
         axes[2].set_xlim(0, max(long_eps, 1))
         axes[2].set_title(f"(c) {', '.join(style.algo_name(x) for x in long)}: eval. success")
@@ -105,11 +114,11 @@ def _learning_curves(view: View, env: str, main: list[str], long: list[str], tit
         for ax, column, what in zip(
             grid[1], ("crash_rate", "timeout_rate"), ("crash", "timeout"), strict=False
         ):
-            plot_success(ax, view, env, main, column=column)
+            plot_success(ax, view, env, main, styles, column=column)
             ax.set_title(f"({letters[0 if what == 'crash' else 1]}) evaluation {what} rate")
             ax.set_xlim(0, max(episodes, 1))
         if long:
-            _long_outcomes(grid[1][2], view, env, long)
+            _long_outcomes(grid[1][2], view, env, long, styles)
             grid[1][2].set_xlim(0, max(long_eps, 1))
             grid[1][2].set_title(f"(f) {', '.join(style.algo_name(x) for x in long)}: outcomes")
             grid[1][2].legend(loc="best")
@@ -136,7 +145,9 @@ def fig3(results: Results, out: Path) -> tuple[list[Path], str]:
     main = [lab for lab in labels if lab not in long]
     if not main:
         raise Skip(f"experiment 'fig3' has only the {LONG_RUN} run")
-    fig, outcomes = _learning_curves(view, env, main, long, f"HER-PDQN vs P-DQN on {env_name(env)}")
+    styles = view_styles(view, labels, "fig3", groups=[main, long])
+    title = f"HER-PDQN vs P-DQN on {env_name(env)}"
+    fig, outcomes = _learning_curves(view, env, main, long, title, styles)
     paths = style.save(fig, out, "fig3")
     caption = (
         f"Learning curves on {env_name(env)} (paper Fig. 3). (a) Training return per episode, "
@@ -166,9 +177,9 @@ def fig4(results: Results, out: Path) -> tuple[list[Path], str]:
     labels = sorted(
         view.labels(env), key=lambda lab: (_m_key(view, env, lab), style.label_key(lab))
     )
-    fig, outcomes = _learning_curves(
-        view, env, labels, [], f"HER-PDQN with m relabelled goals on {env_name(env)}"
-    )
+    title = f"HER-PDQN with m relabelled goals on {env_name(env)}"
+    styles = view_styles(view, labels, "fig4")
+    fig, outcomes = _learning_curves(view, env, labels, [], title, styles)
     paths = style.save(fig, out, "fig4")
     caption = (
         f"HER-PDQN with future goal sampling m = 2, 4, 8, 32 on {env_name(env)} (paper Fig. 4). "
@@ -195,14 +206,18 @@ def curves(results: Results, out: Path, experiment: str) -> tuple[list[Path], st
     axes = np.atleast_1d(grid[::2] if outcomes else grid).ravel()
     below = np.atleast_1d(grid[1::2]).ravel() if outcomes else np.array([])
     handles: dict[str, Any] = {}
+    name = f"curves_{experiment}"
+    styles = view_styles(view, view.labels(), name, groups=[view.labels(env) for env in envs])
     for i, (ax, env) in enumerate(zip(axes, envs, strict=False)):
         labels = view.labels(env)
-        plot_success(ax, view, env, labels, diverged_in_legend=False)
+        plot_success(ax, view, env, labels, styles, diverged_in_legend=False)
         ax.set_title(env_name(env))
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(lab, h)
         if outcomes:
-            plot_success(below[i], view, env, labels, diverged_in_legend=False, column="crash_rate")
+            plot_success(
+                below[i], view, env, labels, styles, diverged_in_legend=False, column="crash_rate"
+            )
             below[i].set_title(f"{env_name(env)}: crash rate")
     for ax in [*axes[len(envs) :], *below[len(envs) :]]:
         ax.set_visible(False)
@@ -215,7 +230,6 @@ def curves(results: Results, out: Path, experiment: str) -> tuple[list[Path], st
         ncol=min(len(handles), 4),
     )
     fig.suptitle(f"Experiment {experiment}: evaluation success")
-    name = f"curves_{experiment}"
     paths = style.save(fig, out, name)
     caption = (
         f"Greedy evaluation success rate vs training episodes of every run of experiment "

@@ -4,7 +4,9 @@
 Each figure is written as ``<out>/<name>.png`` and ``.pdf`` (style: :mod:`paper_figures.style`)
 and listed with its caption in ``<out>/figures.json``, which the report reads. A figure whose
 data is absent is skipped with the reason printed and recorded (never drawn from placeholder
-data); so is a trajectory figure whose run is not in the store (with a warning).
+data); so is a trajectory figure whose run is not in the store (with a warning). Two runs of
+one figure drawn alike (same colour and line style, :mod:`paper_figures.run_styles`) give a
+warning, printed to stderr and listed under ``warnings`` in figures.json.
 
 - ``fig3``, ``fig4``, ``curves_<experiment>``: :mod:`paper_figures.curves`;
 - ``fig5``, ``trajectories_<name>``: :mod:`paper_figures.trajectories`;
@@ -30,6 +32,7 @@ from paper_figures.multi_uav import multi_jobs
 from paper_figures.plotting import Skip, Unbacked
 from paper_figures.reading_figures import ablations, her_readings
 from paper_figures.readings import HER_READINGS
+from paper_figures.run_styles import collect_warnings
 from paper_figures.trajectories import fig5, trajectory_figure
 from paper_figures.views import experiments
 
@@ -40,13 +43,15 @@ OWN_CURVES = (*PAPER_EXPERIMENTS, MULTI_AGENT, HER_READINGS, ABLATIONS)
 @dataclass
 class FigureLog:
     """What :func:`build_figures` did, as ``figures.json``: the figures made (name, files,
-    caption) and those skipped (name, reason)."""
+    caption), those skipped (name, reason) and the warnings about the figures made
+    (``"<figure>: runs <a> and <b> are drawn alike (...)"``)."""
 
     made: list[dict[str, Any]] = field(default_factory=list)
     skipped: list[dict[str, str]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     def as_json(self) -> str:
-        doc = {"figures": self.made, "skipped": self.skipped}
+        doc = {"figures": self.made, "skipped": self.skipped, "warnings": self.warnings}
         return json.dumps(doc, indent=1, sort_keys=True) + "\n"
 
 
@@ -72,7 +77,8 @@ def build_figures(results: Results, out: Path, verbose: bool = True) -> FigureLo
     jobs += multi_jobs(results, out, verbose)
     for name, make in jobs:
         try:
-            paths, caption = make()
+            with collect_warnings() as found:
+                paths, caption = make()
         except Skip as why:
             log.skipped.append({"name": name, "reason": str(why)})
             if verbose:
@@ -80,6 +86,9 @@ def build_figures(results: Results, out: Path, verbose: bool = True) -> FigureLo
             if isinstance(why, Unbacked):
                 print(f"warning: {name}: {why}", file=sys.stderr)
             continue
+        for warning in found:
+            print(f"warning: {warning}", file=sys.stderr)
+        log.warnings += found
         files = [p.name for p in paths]
         log.made.append({"name": name, "files": files, "caption": caption})
         if verbose:

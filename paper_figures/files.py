@@ -1,5 +1,6 @@
 """Reading the files of a results root: JSON and CSV files of the job folders (with optional
-columns), trajectory documents (``trajectories/*.json``) and rollout files
+columns), a run's ``style.json`` (its colour and line style in the figures), trajectory
+documents (``trajectories/*.json``) and rollout files
 (``rollouts/<experiment>/<env-slug>/<label-slug>.steps.csv.gz`` and ``.episodes.csv``, written
 by ``python -m benchmark rollouts``). Only files are read; :mod:`paper_figures.load` builds the
 frames of a results root from them.
@@ -49,6 +50,43 @@ def read_csv(path: Path, columns: list[str], optional: list[str] | None = None) 
             df[column] = np.nan
         df[column] = df[column].astype(np.float64)
     return df
+
+
+# -------------------------------------------------------------------------------- styles
+STYLE_KEYS = ("color", "linestyle")
+STYLE_LINESTYLES = ("-", "--", ":", "-.")
+"""Line styles a style.json may set (matplotlib's solid, dashed, dotted, dash-dot)."""
+
+
+def read_style(path: Path, warnings: list[str] | None = None) -> dict[str, str]:
+    """``{"color": ..., "linestyle": ...}`` of a run's ``style.json`` (either key optional;
+    ``{}`` if the file is absent). A colour matplotlib does not know, a line style other than
+    :data:`STYLE_LINESTYLES`, an unknown key or a file that is not a JSON object is left out
+    with a warning appended to ``warnings``."""
+    if not path.is_file():
+        return {}
+    from matplotlib.colors import is_color_like
+
+    problems: list[str] = []
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        doc, problems = {}, [f"not valid JSON ({err})"]
+    if not isinstance(doc, dict):
+        doc, problems = {}, ["not a JSON object"]
+    found: dict[str, str] = {}
+    for key, value in sorted(doc.items()):
+        if key not in STYLE_KEYS:
+            problems.append(f"unknown key {key!r} ignored (keys: {', '.join(STYLE_KEYS)})")
+        elif key == "color" and not (isinstance(value, str) and is_color_like(value)):
+            problems.append(f"color {value!r} is not a matplotlib colour; ignored")
+        elif key == "linestyle" and value not in STYLE_LINESTYLES:
+            problems.append(f"linestyle {value!r} ignored (one of {', '.join(STYLE_LINESTYLES)})")
+        else:
+            found[key] = str(value)
+    if warnings is not None:
+        warnings += [f"style: {path}: {p}" for p in problems]
+    return found
 
 
 # ------------------------------------------------------------------------------ rollouts

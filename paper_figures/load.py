@@ -17,9 +17,14 @@ last is kept for that seed and a warning names the other.
 
 Every frame carries ``experiment, env, label, name, display, seed``: ``label`` is the run
 label of config.json (it may contain ``/``, e.g. ``"fig3/HER-PDQN"`` in ``quick``),
-``name`` its last path component (the algorithm's name in the paper, which fixes its
-colour), and ``display`` the legend name: ``name``, or the full label where two labels of
-one experiment share a name.
+``name`` its last path component (the algorithm's name in the paper, which fixes the colour
+of a built-in algorithm), and ``display`` the legend name: ``name``, or the full label where
+two labels of one experiment share a name.
+
+A run's ``style.json`` (``runs/<experiment>/<env-slug>/<label-slug>/style.json``, beside its
+job folders, written by ``benchmark run`` when the experiment sets ``color`` / ``linestyle``)
+gives the runs frame's ``color`` and ``linestyle`` ("" where unset; an invalid entry is left
+out with a warning); :mod:`paper_figures.run_styles` draws the run with them.
 
 Multi-UAV jobs (env ``multi_uav_nav_v0``, experiment ``multi_agent``) have the same layout
 with extra columns: eval ``team_success_rate`` and ``collision_rate``, train ``team_success``
@@ -47,6 +52,7 @@ from paper_figures.files import (
     index_rollouts,
     read_csv,
     read_json,
+    read_style,
 )
 from paper_figures.style import algo_name
 
@@ -89,7 +95,8 @@ class Results:
     her_mode ("sample" / "store", "none" without HER), buffer_size, config (config.json as
     canonical JSON text), n_agents (config env_options, NaN if absent), episodes, n_seeds,
     seeds, job, path, wall_s, started, ended, host, cpu_count, torch_threads, commit, dirty,
-    packages (JSON text), copied_from, n_diverged."""
+    packages (JSON text), copied_from, n_diverged, color and linestyle (the run's style.json,
+    "" where unset)."""
     train: pd.DataFrame
     """train.csv rows: run keys, name, display, job, seed, episode, return, success, length,
     team_success, collision_rate (the last two NaN for single-UAV jobs)."""
@@ -181,7 +188,9 @@ def check_checksums(folder: Path, manifest: dict[str, Any]) -> None:
                 )
 
 
-def _job_frames(folder: Path, root: Path) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame]:
+def _job_frames(
+    folder: Path, root: Path, style: dict[str, str]
+) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame]:
     config = read_json(folder / "config.json")
     manifest = read_json(folder / "manifest.json")
     check_checksums(folder, manifest)
@@ -221,6 +230,8 @@ def _job_frames(folder: Path, root: Path) -> tuple[dict[str, Any], pd.DataFrame,
         "packages": json.dumps(manifest.get("packages") or {}, sort_keys=True),
         "copied_from": str(manifest.get("copied_from", "")),
         "manifest_diverged": " ".join(str(s) for s, d in zip(seeds, flags, strict=False) if d),
+        "color": style.get("color", ""),
+        "linestyle": style.get("linestyle", ""),
     }
     run["n_diverged"] = len(run["manifest_diverged"].split())
     for frame in (train, ev):
@@ -278,8 +289,12 @@ def load_results(root: str | Path) -> Results:
             "<hash>/DONE): run `python -m benchmark run ...` first"
         )
     run_rows, trains, evals = [], [], []
+    warnings: list[str] = []
+    styles: dict[Path, dict[str, str]] = {}  # by run folder (the parent of its jobs)
     for folder in folders:
-        run, train, ev = _job_frames(folder, root)
+        if folder.parent not in styles:
+            styles[folder.parent] = read_style(folder.parent / "style.json", warnings)
+        run, train, ev = _job_frames(folder, root, styles[folder.parent])
         run_rows.append(run)
         trains.append(train)
         evals.append(ev)
@@ -288,7 +303,6 @@ def load_results(root: str | Path) -> Results:
     ev = pd.concat(evals, ignore_index=True)
 
     # One job per (run, seed): the one that ended last (ties: larger job hash).
-    warnings: list[str] = []
     owners = ev[[*KEYS, "seed", "job"]].drop_duplicates()
     owners = owners.merge(runs[[*KEYS, "job", "ended", "path"]], on=[*KEYS, "job"])
     owners = owners.sort_values([*KEYS, "seed", "ended", "job"])

@@ -36,6 +36,7 @@ from paper_figures.plotting import (
     seed_note,
     source_note,
     styled,
+    view_styles,
 )
 from paper_figures.views import View, multi_agent_missing, select
 
@@ -88,6 +89,9 @@ def multi_agent_curves(results: Results, out: Path) -> tuple[list[Path], str]:
     axes = fig.subplots(1, len(MULTI_PANELS))
     handles: dict[str, Any] = {}
     order: dict[str, float] = {}  # legend text -> number of UAVs
+    labels = list(dict.fromkeys(lab for env in envs for lab in _multi_labels(view, env)))
+    groups = [_multi_labels(view, env) for env in envs]
+    styles = view_styles(view, labels, "multi_agent_curves", groups=groups)
     for ax, (column, ylabel, title) in zip(axes, MULTI_PANELS, strict=True):
         drawn = 0
         for env in envs:
@@ -104,8 +108,8 @@ def multi_agent_curves(results: Results, out: Path) -> tuple[list[Path], str]:
                     curve["episode"],
                     curve["mean"],
                     curve["std"],
-                    style.colour(label),
-                    style.linestyle(label),
+                    styles[label].colour,
+                    styles[label].linestyle,
                     text,
                     clip=(0.0, 1.0),
                 )

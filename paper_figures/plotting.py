@@ -1,6 +1,7 @@
 """What every figure module shares: the :class:`Skip` of a figure its data does not allow,
-the :func:`styled` drawing context, mean +- std bands, legend texts with the excluded
-diverged seeds, and the success / return panels of the learning-curve figures.
+the :func:`styled` drawing context, the runs' styles (:func:`view_styles`), mean +- std
+bands, legend texts with the excluded diverged seeds, and the success / return panels of the
+learning-curve figures.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from matplotlib.ticker import MaxNLocator
 from paper_figures import metrics, style
 from paper_figures.formatting import env_name
 from paper_figures.load import Results
+from paper_figures.run_styles import RunStyle, label_styles
 from paper_figures.views import View, select, trajectory_run_missing
 
 
@@ -116,10 +118,12 @@ def plot_success(
     view: View,
     env: str,
     labels: list[str],
+    styles: dict[str, RunStyle],
     diverged_in_legend: bool = True,
     column: str = "success_rate",
 ) -> None:
-    """Mean +- std of eval ``column`` (success, crash or timeout rate) of each run."""
+    """Mean +- std of eval ``column`` (success, crash or timeout rate) of each run, drawn in
+    its ``styles`` entry (:mod:`paper_figures.run_styles`)."""
     for label in labels:
         curve = metrics.eval_curve(view, env, label, column)
         if curve.empty:
@@ -129,15 +133,22 @@ def plot_success(
             curve["episode"],
             curve["mean"],
             curve["std"],
-            style.colour(label),
-            style.linestyle(label),
+            styles[label].colour,
+            styles[label].linestyle,
             legend_label(view, env, label) if diverged_in_legend else display_name(view, label),
             clip=(0.0, 1.0),
         )
     success_axes(ax, column)
 
 
-def plot_return(ax: Axes, view: View, env: str, labels: list[str], max_episode: int) -> None:
+def plot_return(
+    ax: Axes,
+    view: View,
+    env: str,
+    labels: list[str],
+    styles: dict[str, RunStyle],
+    max_episode: int,
+) -> None:
     for label in labels:
         curve = metrics.train_curve(view, env, label)
         curve = curve[curve["episode"] < max_episode]
@@ -148,12 +159,20 @@ def plot_return(ax: Axes, view: View, env: str, labels: list[str], max_episode: 
             curve["episode"],
             curve["mean"],
             curve["std"],
-            style.colour(label),
-            style.linestyle(label),
+            styles[label].colour,
+            styles[label].linestyle,
             legend_label(view, env, label),
         )
     episode_axis(ax)
     ax.set_ylabel(style.RETURN)
+
+
+def view_styles(
+    view: View, labels: list[str], figure: str, groups: list[list[str]] | None = None
+) -> dict[str, RunStyle]:
+    """The style of each of ``labels`` of ``view`` in ``figure`` (``groups``: the labels drawn
+    on one axes, checked for runs drawn alike; default all)."""
+    return label_styles(view.runs, labels, figure, groups)
 
 
 def experiment_view(results: Results, experiment: str) -> View:

@@ -2,10 +2,14 @@
 
 - ``her_readings``: evaluation success of HER-PDQN with m = 2, 4, 8, 32 under each reading of
   HER (:mod:`paper_figures.readings`): (a) sample time (the fig4 runs), (b) store time, (c)
-  store time with 50,000 real transitions, each m in Fig. 4's colour; (d) final mean success vs
-  m per reading with its 95 % bootstrap CI. Drawn when experiment her_readings has runs.
+  store time with 50,000 real transitions, each m in Fig. 4's colour (or its run's
+  style.json); (d) final mean success vs m per reading with its 95 % bootstrap CI. Drawn when
+  experiment her_readings has runs.
 - ``ablations``: (a) evaluation success of every ablations run (mean ± std), (b) its final
-  mean success with the 95 % bootstrap CI of the mean, defaults' CI shaded.
+  mean success with the 95 % bootstrap CI of the mean, defaults' CI shaded; defaults in black,
+  the others in free palette colours (or their style.json).
+
+Run styles: :mod:`paper_figures.run_styles`.
 """
 
 from __future__ import annotations
@@ -21,16 +25,34 @@ from paper_figures.formatting import env_name
 from paper_figures.load import Results
 from paper_figures.plotting import Skip, band, styled, success_axes
 from paper_figures.readings import HER_READINGS, READINGS, RunRef, sweep
+from paper_figures.run_styles import RunStyle, StyledRun, assign, explicit, report
 from paper_figures.views import select
 
 READING_MARKERS = ("o", "s", "^")
 READING_STYLES = ("-", "--", ":")
 
 
-def _curve(ax: Axes, ref: RunRef, colour: str, label: str) -> None:
+def _curve(ax: Axes, ref: RunRef, look: RunStyle, label: str) -> None:
     curve = metrics.eval_curve(ref.view, ref.env, ref.label)
     if not curve.empty:
-        band(ax, curve["episode"], curve["mean"], curve["std"], colour, "-", label, (0.0, 1.0))
+        band(ax, curve["episode"], curve["mean"], curve["std"], look.colour, look.linestyle,
+             label, (0.0, 1.0))  # fmt: skip
+
+
+def ref_styles(
+    refs: dict[str, RunRef], figure: str, names: dict[str, str], own: dict[str, str]
+) -> dict[str, RunStyle]:
+    """The style of each run of ``refs`` (key -> run, in drawing order): its style.json, else
+    ``own`` (the figure's colour for it), else the built-in rule of ``names[key]``, else a free
+    palette colour (:mod:`paper_figures.run_styles`)."""
+    runs = []
+    for key, ref in refs.items():
+        colour, linestyle = explicit(ref.view.runs, ref.label, ref.env)
+        runs.append(StyledRun(key, names.get(key, key), ref.name, colour, linestyle,
+                              own.get(key, "")))  # fmt: skip
+    styles, warnings = assign(runs)
+    report(figure, warnings)
+    return styles
 
 
 @styled
@@ -44,9 +66,11 @@ def her_readings(results: Results, out: Path) -> tuple[list[Path], str]:
     used: list[str] = []
     for i, (ax, reading) in enumerate(zip(panels, READINGS, strict=True)):
         found = sweep(results, reading)
+        refs = {f"m={m}": found[m] for m in rules.SWEEP_M if m in found}
+        looks = ref_styles(refs, HER_READINGS, {k: f"HER-PDQN {k}" for k in refs}, {})
         for m in rules.SWEEP_M:
             if m in found:
-                _curve(ax, found[m], style.m_colour(m), f"m={m}")
+                _curve(ax, found[m], looks[f"m={m}"], f"m={m}")
                 used.append(f"{reading.name} m={m}: {found[m].name}")
         success_axes(ax)
         ax.set_title(f"({'abc'[i]}) {reading.name}")
@@ -98,9 +122,12 @@ def ablations(results: Results, out: Path) -> tuple[list[Path], str]:
     fig = style.figure(style.DOUBLE_COLUMN, 3.4)
     curves_ax, final = fig.subplots(1, 2, width_ratios=(1.3, 1.0))
     n = len(rows)
+    refs = {row.ref.label: row.ref for row in rows}
+    own = {row.ref.label: "black" for row in rows if row.is_defaults}
+    looks = ref_styles(refs, ABLATIONS, {}, own)
     for i, row in enumerate(rows):
-        colour = "black" if row.is_defaults else style.palette(i - 1)
-        _curve(curves_ax, row.ref, colour, row.ref.label)
+        colour = looks[row.ref.label].colour
+        _curve(curves_ax, row.ref, looks[row.ref.label], row.ref.label)
         s = row.stats
         y = n - 1 - i
         if row.is_defaults:

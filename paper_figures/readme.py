@@ -2,7 +2,9 @@
 ``<!-- NAME:start -->`` and ``<!-- NAME:end -->`` with tables generated from a results root
 (``python -m paper_figures readme``, run by ``make reproduce``). Sections:
 
-- ``claims``: ``tables/claims.csv`` as a table of claim, reading, measure, measured, verdict;
+- ``claims``: ``tables/claims.csv`` as a table of claim, reading, measure, measured, verdict
+  (claims without data are not in it); if it has no row, the one line of ``tables/claims.md``
+  saying which experiments would provide them;
 - ``why``: ``tables/why.md`` without its title (why each claim does or does not reproduce,
   generated from the computed claims and ablations, :mod:`paper_figures.why`);
 - ``summary``: final success mean ± std per run, one column per env (never multi_agent);
@@ -32,6 +34,8 @@ MULTI_AGENT = "multi_agent"
 
 def claims_section(root: Path) -> str:
     df = pd.read_csv(root / "tables" / "claims.csv", dtype=str, keep_default_na=False)
+    if df.empty:
+        return (root / "tables" / "claims.md").read_text().strip()
     lines = [
         "| # | claim | reading | measure | measured | verdict |",
         "| --- | --- | --- | --- | --- | --- |",

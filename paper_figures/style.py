@@ -1,5 +1,7 @@
 """One style for every figure: two-column paper sizes, the Okabe-Ito palette (colour-blind
-safe), a fixed colour and line style per algorithm name, and deterministic file output.
+safe), the fixed colour and line style of each built-in algorithm name, the palette the other
+runs take their colours from (assigned per figure by :mod:`paper_figures.run_styles`), and
+deterministic file output.
 
 Nothing here touches the global matplotlib state: figures are drawn inside
 ``matplotlib.rc_context(RC)`` (see :func:`figure`) on ``matplotlib.figure.Figure`` objects
@@ -14,7 +16,6 @@ Deterministic output: ``svg.hashsalt`` is fixed, PDFs carry no ``CreationDate``,
 from __future__ import annotations
 
 import re
-import zlib
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -61,6 +62,9 @@ ALGO_COLOURS: dict[str, str] = {
     "HER-PDQN m=8": OKABE_ITO["bluish_green"],
     "HER-PDQN m=32": OKABE_ITO["reddish_purple"],
 }
+ALGO_LINESTYLES: dict[str, str] = {"P-DQN 1000": "-."}
+"""Built-in names drawn in their own line style: P-DQN's 1,000-episode run shares P-DQN's
+colour and, in the Fig. 3 aggregate, its panel."""
 ALGO_ORDER: tuple[str, ...] = (
     "HER-PDQN",
     "P-DQN",
@@ -139,7 +143,7 @@ COLLISION_RATE = "collision rate"
 POSITION_X = "x (m)"
 POSITION_Y = "y (m)"
 
-_FALLBACK = (
+PALETTE: tuple[str, ...] = (
     OKABE_ITO["blue"],
     OKABE_ITO["vermillion"],
     OKABE_ITO["bluish_green"],
@@ -148,19 +152,19 @@ _FALLBACK = (
     OKABE_ITO["sky_blue"],
     OKABE_ITO["black"],
     OKABE_ITO["yellow"],
+    GREY,
+    # beyond the Okabe-Ito set: more distinct colours for figures with many other runs
+    "#8C564B",
+    "#BCBD22",
+    "#17BECF",
+    "#9467BD",
+    "#E377C2",
+    "#2CA02C",
+    "#D62728",
+    "#1F3A93",
 )
-
-
-def m_colour(m: float) -> str:
-    """Colour of a run with HER m (Fig. 4's colours; other m a palette colour)."""
-    name = f"HER-PDQN m={int(m)}" if m == m else "HER-PDQN"
-    return ALGO_COLOURS.get(name) or colour(name)
-
-
-def palette(i: int) -> str:
-    """The ``i``-th colour of the fixed palette without black (black marks a reference)."""
-    colours = [c for c in _FALLBACK if c != OKABE_ITO["black"]] + [GREY]
-    return colours[i % len(colours)]
+"""Colours of runs without an explicit or built-in colour, in the order they are taken: a run
+gets the first one no other run of its figure uses (:mod:`paper_figures.run_styles`)."""
 
 
 def algo_name(label: str) -> str:
@@ -180,17 +184,15 @@ def split_agents(name: str) -> tuple[str, int | None]:
     return found.group("base"), int(found.group("n"))
 
 
-def colour(name: str) -> str:
-    """Fixed colour of an algorithm name (a label's last component is used; a multi-UAV
-    ``"<algorithm> n=<UAVs>"`` gets its algorithm's). Unknown names get a palette colour from
-    a CRC32 of the name, so it never depends on what else is plotted."""
+def builtin_colour(name: str) -> str | None:
+    """Fixed colour of a built-in algorithm name (:data:`ALGO_COLOURS`; a label's last
+    component is used, a multi-UAV ``"<algorithm> n=<UAVs>"`` gets its algorithm's), None for
+    any other name: those get a colour per figure (:mod:`paper_figures.run_styles`)."""
     name = algo_name(name)
     if name in ALGO_COLOURS:
         return ALGO_COLOURS[name]
     base, n = split_agents(name)
-    if n is not None:
-        return colour(base)
-    return _FALLBACK[zlib.crc32(name.encode()) % len(_FALLBACK)]
+    return ALGO_COLOURS.get(base) if n is not None else None
 
 
 def uav_colour(index: int) -> str:
@@ -206,14 +208,20 @@ def tint(colour_hex: str, amount: float = 0.75) -> tuple[float, float, float]:
     return (r + (1 - r) * amount, g + (1 - g) * amount, b + (1 - b) * amount)
 
 
-def linestyle(name: str) -> str:
-    """Multi-UAV runs (``"<algorithm> n=<UAVs>"``): by UAV count (:data:`AGENT_LINESTYLES`,
-    n=2 solid, n=3 dashed). Otherwise solid for HER variants (and the m-sweep), dotted for
-    Random, dashed otherwise."""
+def builtin_linestyle(name: str) -> str | None:
+    """Multi-UAV runs (``"<algorithm> n=<UAVs>"``, any algorithm): by UAV count
+    (:data:`AGENT_LINESTYLES`, n=2 solid, n=3 dashed). Built-in algorithm names
+    (:data:`ALGO_COLOURS`): solid for HER variants (and the m-sweep), dotted for Random,
+    :data:`ALGO_LINESTYLES` where given, dashed otherwise. None for any other name (drawn
+    solid unless its run sets a line style)."""
     name = algo_name(name)
     _, n = split_agents(name)
     if n is not None:
         return AGENT_LINESTYLES.get(n, ":")
+    if name not in ALGO_COLOURS:
+        return None
+    if name in ALGO_LINESTYLES:
+        return ALGO_LINESTYLES[name]
     if name == "Random":
         return ":"
     if name.startswith("HER"):

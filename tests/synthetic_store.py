@@ -1,11 +1,12 @@
 """Write a synthetic results store with known values (for the tests of figures and tables).
 
 The layout is the one ``benchmark`` writes (docs/results.md): ``runs/<experiment>/<env>/
-<label>/<hash>/{config.json, manifest.json, train.csv, eval.csv, timing.csv, DONE}``,
-``reference/references.csv``, ``trajectories/<name>.json`` and the rollout files of
-``benchmark rollouts`` (``rollouts/<experiment>/<env-slug>/<label-slug>.steps.csv.gz`` and
-``.episodes.csv``). Nothing here is used by the figure or table commands: they only ever read
-what a results root holds.
+<label>/<hash>/{config.json, manifest.json, train.csv, eval.csv, timing.csv, DONE}``, a
+run's ``runs/<experiment>/<env>/<label>/style.json``, ``reference/references.csv``,
+``trajectories/<name>.json`` and the rollout files of ``benchmark rollouts``
+(``rollouts/<experiment>/<env-slug>/<label-slug>.steps.csv.gz`` and ``.episodes.csv``).
+Nothing here is used by the figure or table commands: they only ever read what a results root
+holds.
 """
 
 from __future__ import annotations
@@ -170,6 +171,55 @@ def write_job(
     if done:
         (folder / "DONE").write_text("")
     return folder
+
+
+def write_style(root: Path, experiment: str, env: str, label: str, **style: Any) -> Path:
+    """``runs/<experiment>/<env-slug>/<label-slug>/style.json`` (beside the run's job folders)
+    holding ``style`` (``color``, ``linestyle``), as ``benchmark run`` writes it."""
+    path = root / "runs" / experiment / env_slug(env) / slug(label) / "style.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(style) + "\n")
+    return path
+
+
+OUTSIDE_RUNS: tuple[tuple[str, str, float, dict[str, str]], ...] = (
+    # label, algo, final success, style.json ({}: none)
+    ("HER-PDQN", "pdqn", 0.9, {}),
+    ("P-DQN", "pdqn", 0.1, {}),
+    ("HER-SP-DQN", "spdqn", 0.85, {}),
+    ("HER-SP-DQN double", "spdqn", 0.8, {}),
+    ("SP-DQN", "spdqn", 0.3, {}),
+    ("SP-DQN teal", "spdqn", 0.5, {"color": "teal", "linestyle": "-."}),
+    ("SP-DQN dotted", "spdqn", 0.4, {"linestyle": ":"}),
+)
+"""The runs of :func:`outside_store`: built-in labels, outside labels without a style and
+outside labels with an explicit (full or partial) style."""
+
+
+def outside_store(
+    root: Path,
+    seeds: Sequence[int] = (0, 1, 2),
+    experiment: str = "outside",
+    envs: Sequence[str] = ("PAMDP/UAVNav-v0",),
+) -> Path:
+    """Experiment ``experiment`` (an outside experiment: no fig3 / fig4 / her_readings) with
+    the runs of :data:`OUTSIDE_RUNS` on each of ``envs`` (20 episodes, success 0 at episode 0,
+    the run's final value from episode 10) and their style.json files; no references."""
+    for env in envs:
+        for label, algo, final, style in OUTSIDE_RUNS:
+            write_job(
+                root,
+                experiment,
+                env,
+                label,
+                seeds,
+                algo=algo,
+                her=("future", 4) if label.startswith("HER") else None,
+                success=lambda s, e, f=final: 0.0 if e == 0 else f,
+            )
+            if style:
+                write_style(root, experiment, env, label, **style)
+    return root
 
 
 def _her_config(her: tuple[Any, ...] | None) -> dict[str, Any]:

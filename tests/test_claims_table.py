@@ -4,6 +4,7 @@ and the one-turn rule on single trajectories."""
 
 from __future__ import annotations
 
+import csv
 import math
 import shutil
 from pathlib import Path
@@ -12,6 +13,9 @@ import pytest
 from synthetic_store import make_trajectory, paper_like_store, write_job, write_trajectory
 
 from paper_figures.claims import (
+    CLAIMS_COLUMNS,
+    NO_CLAIMS,
+    NO_DATA,
     NOT_REPRODUCED,
     REPRODUCED,
     Claim,
@@ -160,10 +164,58 @@ def test_claim_3_accepts_overlapping_cis_despite_a_large_spread(store: Path) -> 
     assert "(overlap)" in claim.measured and claim.verdict == REPRODUCED
 
 
-def test_claims_without_data_say_so(tmp_path: Path) -> None:
+def test_claims_without_data_are_left_out_of_the_table(tmp_path: Path) -> None:
+    """An outside store without fig3, fig4 or her_readings: every claim lacks its data (why.md
+    still says what each needs); claims.md is one line naming the experiments that would
+    provide them, claims.csv has its header only, the README section is that line."""
+    from paper_figures.readme import update_readme
+
     root = tmp_path / "r"
     write_job(root, "obstacles", ENV, "HER-PDQN", SEEDS, success=lambda s, e: 1.0)
-    assert set(verdicts(root).values()) == {"no data"}
+    assert set(verdicts(root).values()) == {NO_DATA}
+    write_tables(load_results(root))
+    text = (root / "tables" / "claims.md").read_text()
+    assert text == NO_CLAIMS + "\n" and text.count("\n") == 1
+    assert "fig3, fig4 and her_readings" in text
+    assert (root / "tables" / "claims.csv").read_text() == ",".join(CLAIMS_COLUMNS) + "\n"
+    assert "**no data** (fig3 P-DQN run needed)" in (root / "tables" / "why.md").read_text()
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- claims:start -->\n<!-- claims:end -->\n")
+    assert update_readme(root, readme) == ["claims"]
+    assert readme.read_text() == f"<!-- claims:start -->\n{NO_CLAIMS}\n<!-- claims:end -->\n"
+
+
+def test_claims_with_data_are_kept_and_those_without_left_out(store: Path) -> None:
+    """Without her_readings the store-time rows have no data: they are left out of claims.md,
+    claims.csv and the README section; the sample-time rows stay."""
+    from paper_figures.readme import update_readme
+
+    shutil.rmtree(store / "runs" / "her_readings")
+    found = verdicts(store)
+    lacking = {k for k, v in found.items() if v == NO_DATA}
+    assert lacking == {
+        ("1", STORE, "final success"),
+        ("2", STORE, RET),
+        ("2", STORE, SUC),
+        ("3", STORE, "final success by m"),
+        ("3", REAL, "final success by m"),
+        ("4", STORE, ALL),
+    }
+    write_tables(load_results(store))
+    md = (store / "tables" / "claims.md").read_text()
+    assert "no data" not in md and "| store time |" not in md
+    assert md.startswith("# Claims of the paper\n\n|") and NO_CLAIMS not in md
+    with open(store / "tables" / "claims.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    shown = {(r["id"], r["reading"], r["measure"]) for r in rows}
+    assert shown == set(found) - lacking
+    assert all(r["verdict"] != NO_DATA for r in rows)
+    readme = store / "README.md"
+    readme.write_text("<!-- claims:start -->\n<!-- claims:end -->\n")
+    update_readme(store, readme)
+    section = readme.read_text()
+    assert "no data" not in section and section.count("| 1 |") == 1  # claim 1 sample time only
+    assert "**reproduced**" in section
 
 
 def test_claims_fall_back_to_runs_of_an_including_experiment(tmp_path: Path) -> None:
@@ -233,4 +285,6 @@ def test_claim_4_reads_fig5_and_reports_heading_change(store: Path) -> None:
     assert "fig5" not in results.trajectories
     assert any("trajectory ignored" in w and "fig5.json" in w for w in results.warnings)
     (store / "trajectories" / "fig5.json").unlink()
-    assert verdicts(store)[("4", "-", ONE)] == "no data"
+    assert verdicts(store)[("4", "-", ONE)] == NO_DATA
+    write_tables(load_results(store))  # the row without data is left out of the table
+    assert ONE not in (store / "tables" / "claims.md").read_text()

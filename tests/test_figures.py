@@ -202,10 +202,14 @@ def test_trajectory_run_missing_checks_experiment_env_label_and_seed(built, tmp_
 
 
 def test_style_colours_and_order_are_fixed() -> None:
-    assert style.colour("fig3/HER-PDQN") == style.colour("HER-PDQN") == style.OKABE_ITO["blue"]
-    assert style.colour("Unknown algo") == style.colour("Unknown algo")
-    assert style.colour("Unknown algo") in style.OKABE_ITO.values()
-    assert style.linestyle("P-DQN") == "--" and style.linestyle("HER-MP-DQN") == "-"
+    blue = style.OKABE_ITO["blue"]
+    assert style.builtin_colour("fig3/HER-PDQN") == style.builtin_colour("HER-PDQN") == blue
+    # other names have no colour of their own: each figure gives them a free palette colour
+    # (tests/test_run_styles.py)
+    assert style.builtin_colour("Unknown algo") is None
+    assert style.builtin_linestyle("Unknown algo") is None
+    assert style.builtin_linestyle("P-DQN") == "--" and style.builtin_linestyle("HER-MP-DQN") == "-"
+    assert style.builtin_linestyle("Random") == ":"
     labels = ["Random", "HER-PDQN m=32", "P-DQN 1000", "HER-PDQN m=4", "P-DQN", "HER-PDQN m=2"]
     assert style.sort_labels(labels) == [
         "HER-PDQN m=2",
@@ -339,11 +343,13 @@ def test_multi_agent_skips_are_stated(tmp_path: Path, capsys) -> None:
 
 
 def test_multi_uav_runs_take_their_algorithm_colour_and_a_style_per_uav_count() -> None:
-    assert style.colour("HER-PDQN n=3") == style.colour("HER-PDQN n=2") == style.OKABE_ITO["blue"]
-    assert style.colour("HER-MP-DQN n=2") == style.colour("HER-MP-DQN")
-    assert style.colour("Random n=3") == style.GREY
-    assert style.linestyle("HER-PDQN n=2") == style.linestyle("Random n=2") == "-"
-    assert style.linestyle("HER-MP-DQN n=3") == style.linestyle("Random n=3") == "--"
+    colour, line = style.builtin_colour, style.builtin_linestyle
+    assert colour("HER-PDQN n=3") == colour("HER-PDQN n=2") == style.OKABE_ITO["blue"]
+    assert colour("HER-MP-DQN n=2") == colour("HER-MP-DQN")
+    assert colour("Random n=3") == style.GREY
+    assert colour("HER-SP-DQN n=2") is None  # an outside algorithm: a colour per figure
+    assert line("HER-PDQN n=2") == line("Random n=2") == line("HER-SP-DQN n=2") == "-"
+    assert line("HER-MP-DQN n=3") == line("Random n=3") == line("HER-SP-DQN n=3") == "--"
     assert style.split_agents("multi/HER-PDQN n=3") == ("HER-PDQN", 3)
     assert style.split_agents("HER-PDQN m=4") == ("HER-PDQN m=4", None)
     labels = ["Random n=2", "HER-MP-DQN n=2", "HER-PDQN n=2"]

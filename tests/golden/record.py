@@ -28,7 +28,7 @@ EXPERIMENT = HERE / "golden.toml"
 def _weights_digest(policy: bytes) -> str:
     import torch
 
-    blob = torch.load(io.BytesIO(policy), map_location="cpu", weights_only=False)
+    blob = torch.load(io.BytesIO(policy), map_location="cpu", weights_only=True)
     h = hashlib.sha256()
     networks = blob["state"].get("networks", {})
     for name in sorted(networks):

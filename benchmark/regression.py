@@ -178,6 +178,8 @@ def rows_json(rows: list[Row], thresholds: list[Threshold]) -> str:
 
 MARGIN = 0.05
 """Slack below the lowest (above the highest) calibration group mean."""
+Z_90 = 1.2816
+"""Standard-normal quantile of 0.9: a drop of drop_50 + Z_90 group sds fails 90% of draws."""
 
 
 def calibrate(results: str | Path, experiment: str = "ci_calibration") -> pd.DataFrame:
@@ -185,7 +187,12 @@ def calibrate(results: str | Path, experiment: str = "ci_calibration") -> pd.Dat
     disjoint seed groups of the ``ci`` size. Per run: every group's mean final success, and
     ``min_success`` = lowest group mean - MARGIN (rounded down to 0.01), ``max_success`` =
     highest group mean + MARGIN (rounded up). A correct change that only reshuffles luck
-    stays inside the range the groups span; a broken learner falls far below it."""
+    stays inside the range the groups span; a broken learner falls far below it.
+
+    How fine the guard is (docs/ci.md): ``drop_50`` = mean of the group means - min_success,
+    the drop in expected success that fails ``make regression`` for half of the seed draws
+    (the groups' spread is what one CI measurement scatters by); ``drop_90`` adds 1.28 group
+    standard deviations, the drop that fails it for 9 in 10 draws (normal approximation)."""
     finals = final_evaluations(results, experiment)
     if finals.empty:
         raise ValueError(f"no finished {experiment} jobs under {results}/runs")
@@ -202,7 +209,13 @@ def calibrate(results: str | Path, experiment: str = "ci_calibration") -> pd.Dat
         lowest=("group_mean", "min"),
         mean=("group_mean", "mean"),
         highest=("group_mean", "max"),
+        group_sd=("group_mean", "std"),
     )
+    sizes = finals.groupby(["env", "label", "first_seed"]).size().groupby(["env", "label"])
+    out.insert(1, "seeds_per_group", sizes.min())
     out["min_success"] = (np.floor((out["lowest"] - MARGIN) * 100) / 100).clip(lower=0.0)
     out["max_success"] = (np.ceil((out["highest"] + MARGIN) * 100) / 100).clip(upper=1.0)
+    has_min = out["min_success"] > 0.0
+    out["drop_50"] = (out["mean"] - out["min_success"]).where(has_min)
+    out["drop_90"] = (out["drop_50"] + Z_90 * out["group_sd"]).where(has_min)
     return out.reset_index().round(3)

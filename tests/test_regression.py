@@ -10,13 +10,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from benchmark import experiments
 from benchmark.regression import (
+    MARGIN,
     MARKER,
     THRESHOLDS,
+    Z_90,
     Threshold,
+    calibrate,
     check,
     fresh_folder,
     load_thresholds,
@@ -142,3 +146,39 @@ def test_broken_learner_fails_the_right_rows(tmp_path: Path) -> None:
         else:
             assert status == "PASS", (t.label, status)
     assert "FAIL" in proc.stdout and "passed" in proc.stdout
+
+
+def _calibration_group(root: Path, label: str, first_seed: int, finals: list[float]) -> None:
+    """A finished ci_calibration job: seeds first_seed.. with the given final success."""
+    folder = root / "runs" / "ci_calibration" / "UAVNav-v0" / f"ci_{label}" / f"g{first_seed}"
+    folder.mkdir(parents=True)
+    (folder / "config.json").write_text(json.dumps({"env": ENV, "label": f"ci/{label}"}))
+    lines = ["member,seed,episode,success_rate,mean_return,mean_steps,diverged"]
+    for i, rate in enumerate(finals):
+        lines.append(f"{i},{first_seed + i},100,{rate},-50.0,30.0,0")
+    (folder / "eval.csv").write_text("\n".join(lines) + "\n")
+    (folder / "DONE").write_text("")
+
+
+def test_calibrate_states_how_fine_the_guard_is(tmp_path: Path) -> None:
+    """min_success from the lowest group, and the drops it detects from the groups' mean and
+    spread (recomputed here from the definitions in docs/ci.md)."""
+    groups = {0: [0.8, 0.6, 0.7], 3: [0.5, 0.6, 0.4], 6: [0.9, 0.7, 0.8], 9: [0.7, 0.7, 0.7]}
+    for first, finals in groups.items():
+        _calibration_group(tmp_path, "HER-PDQN", first, finals)
+    row = calibrate(tmp_path).iloc[0]
+    means = np.array([np.mean(f) for f in groups.values()])
+    expected_min = np.floor((means.min() - MARGIN) * 100) / 100
+    assert (row["groups"], row["seeds_per_group"]) == (4, 3)
+    assert row["min_success"] == pytest.approx(expected_min)
+    assert row["drop_50"] == pytest.approx(means.mean() - expected_min, abs=1e-3)
+    assert row["drop_90"] == pytest.approx(
+        means.mean() - expected_min + Z_90 * means.std(ddof=1), abs=1e-3
+    )
+
+
+def test_calibrate_gives_no_drop_for_a_run_that_should_fail(tmp_path: Path) -> None:
+    for first in (0, 2):
+        _calibration_group(tmp_path, "P-DQN", first, [0.0, 0.02])
+    row = calibrate(tmp_path).iloc[0]
+    assert row["min_success"] == 0.0 and np.isnan(row["drop_50"]) and np.isnan(row["drop_90"])

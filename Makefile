@@ -6,13 +6,18 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH_DIR := .benchmarks
 
-.PHONY: install test lint format bench bench-compare clean reproduce reproduce-paper quick \
+.PHONY: install test lint format bench bench-compare clean reproduce reproduce-paper \
+	reproduce-extra diagnose quick \
 	status report regression artefacts figures tables
 
 # Experiments of `make reproduce` (benchmark/experiments/*.toml); RESULTS is the store and
 # WORKERS the parallel jobs (default: one per core).
 EXPERIMENTS  := fig3 fig4 obstacles baselines multi_agent
 PAPER        := fig3 fig4
+# The experiments that explain the verdicts (HER readings, ablations, the SB3 cross-check) and
+# the obstacle envs at their budgets (docs/experiments.md): their own target, as together they
+# cost more than make reproduce.
+EXTRA        := her_readings ablations sb3_crosscheck obstacles_long obstacles_v1
 RESULTS      ?= results
 WORKERS      ?=
 RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS))
@@ -68,6 +73,26 @@ reproduce-paper: $(STAMP)
 	$(PY) -m benchmark run $(PAPER) $(RUN_FLAGS) $(CLEAN_FLAG)
 	$(MAKE) --no-print-directory artefacts
 	$(PY) -m paper_figures readme --results $(RESULTS)
+
+## reproduce-extra: the explaining and obstacle-budget experiments (EXTRA) and the obstacle
+## diagnosis, then the same figures, tables and report over everything in RESULTS
+reproduce-extra: $(STAMP)
+	$(PY) -m benchmark run $(EXTRA) $(RUN_FLAGS) $(CLEAN_FLAG)
+	$(MAKE) --no-print-directory diagnose
+	$(MAKE) --no-print-directory artefacts
+	$(PY) -m paper_figures readme --results $(RESULTS)
+
+## diagnose: why the v0 obstacle envs are not learned (docs/envs.md): HER-PDQN on seeds 0-2
+## for 200 episodes under crash_reward -100 (v0), -1 (paper-literal) and the stop rule (v1)
+DIAG_ENVS := PAMDP/UAVNavObstacles-v0 PAMDP/UAVNavWall-v0
+DIAGNOSE  := $(PY) -m benchmark diagnose --her future:4 --seeds 0-2 --episodes 200 \
+	--results $(RESULTS)
+diagnose: $(STAMP)
+	for env in $(DIAG_ENVS); do \
+	  $(DIAGNOSE) --env $$env --label "HER-PDQN crash -100" || exit 1; \
+	  $(DIAGNOSE) --env $$env --label "HER-PDQN crash -1" --env-set crash_reward=-1.0 || exit 1; \
+	  $(DIAGNOSE) --env $$env --label "HER-PDQN stop rule" --env-set crash_rule=stop || exit 1; \
+	done
 
 ## artefacts: reference scores, trajectories, figures, tables and the report from RESULTS
 artefacts: $(STAMP)

@@ -2,7 +2,10 @@
 
 Importing ``envs`` registers the single-agent envs under the ``PAMDP`` namespace::
 
-    import gymnasium as gym
+    from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
     import envs  # noqa: F401
 
     env = gym.make("PAMDP/UAVNav-v0")
@@ -13,25 +16,53 @@ The multi-UAV PettingZoo env is ``envs.multi_uav_nav_v0.parallel_env()``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+from typing import Any
+
 import gymnasium as gym
 
 MAX_EPISODE_STEPS = 100
 
-# id -> (module, env class, vector env class); ids are public: bump the version on any change
-# of dynamics, reward or spaces.
-ENV_IDS: dict[str, tuple[str, str, str]] = {
-    "PAMDP/UAVNav-v0": ("envs.uav_nav", "UAVNavEnv", "envs.vector:UAVNavVectorEnv"),
-    "PAMDP/UAVNavObstacles-v0": (
+
+@dataclass(frozen=True)
+class EnvEntry:
+    """A registered id: its module, env class, native vector env (``module:Class``) and the
+    options (:class:`envs.config.UAVNavConfig` fields) that version fixes, which a caller's own
+    keyword arguments still override."""
+
+    module: str
+    cls: str
+    vector_entry_point: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+# Ids are public: bump the version on any change of dynamics, reward or spaces; the old version
+# stays registered. A -v1 is its -v0 class with the options that changed (docs/envs.md).
+ENV_IDS: dict[str, EnvEntry] = {
+    "PAMDP/UAVNav-v0": EnvEntry("envs.uav_nav", "UAVNavEnv", "envs.vector:UAVNavVectorEnv"),
+    "PAMDP/UAVNavObstacles-v0": EnvEntry(
         "envs.uav_nav_obstacles",
         "UAVNavObstaclesEnv",
         "envs.uav_nav_obstacles:UAVNavObstaclesVectorEnv",
     ),
-    "PAMDP/UAVNavWall-v0": (
+    "PAMDP/UAVNavObstacles-v1": EnvEntry(
+        "envs.uav_nav_obstacles",
+        "UAVNavObstaclesEnv",
+        "envs.uav_nav_obstacles:UAVNavObstaclesVectorEnv",
+        {"crash_rule": "stop"},
+    ),
+    "PAMDP/UAVNavWall-v0": EnvEntry(
         "envs.uav_nav_wall",
         "UAVNavWallEnv",
         "envs.uav_nav_wall:UAVNavWallVectorEnv",
     ),
-    "PAMDP/UAVNavClutter-v0": (
+    "PAMDP/UAVNavWall-v1": EnvEntry(
+        "envs.uav_nav_wall",
+        "UAVNavWallEnv",
+        "envs.uav_nav_wall:UAVNavWallVectorEnv",
+        {"crash_rule": "stop"},
+    ),
+    "PAMDP/UAVNavClutter-v0": EnvEntry(
         "envs.uav_nav_clutter",
         "UAVNavClutterEnv",
         "envs.uav_nav_clutter:UAVNavClutterVectorEnv",
@@ -40,14 +71,15 @@ ENV_IDS: dict[str, tuple[str, str, str]] = {
 
 
 def _register() -> None:
-    for env_id, (module, cls, vector_entry_point) in ENV_IDS.items():
+    for env_id, entry in ENV_IDS.items():
         if env_id in gym.registry:
             continue
         gym.register(
             id=env_id,
-            entry_point=f"{module}:{cls}",
-            vector_entry_point=vector_entry_point,
+            entry_point=f"{entry.module}:{entry.cls}",
+            vector_entry_point=entry.vector_entry_point,
             max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=dict(entry.kwargs),
         )
 
 

@@ -1,4 +1,5 @@
-"""``PAMDP/UAVNavObstacles-v0``: the paper's task with fixed circular obstacles."""
+"""``PAMDP/UAVNavObstacles-v0`` and ``-v1``: the paper's task with fixed circular obstacles
+(v1: touching one stops the UAV instead of ending the episode)."""
 
 from __future__ import annotations
 
@@ -72,8 +73,10 @@ class UAVNavObstaclesEnv(UAVNavEnv):
 
     ## Reward
 
-    -1 per step, 0 on reaching the target area (radius 10 m); touching an obstacle or leaving
-    the field gives ``crash_reward`` (default -100, never better than a timeout).
+    -1 per step, 0 on reaching the target area (radius 10 m). v0 (``crash_rule="end"``):
+    touching an obstacle or leaving the field gives ``crash_reward`` (default -100, never
+    better than a timeout). v1 (``crash_rule="stop"``): such a step leaves the UAV where it was,
+    at rest (``info["blocked"]``), and costs -1 like any other; ``crash_reward`` is unused.
 
     ## Starting State
 
@@ -82,7 +85,8 @@ class UAVNavObstaclesEnv(UAVNavEnv):
 
     ## Episode End
 
-    Termination on success or crash (obstacle or field edge); truncation at 100 steps.
+    v0: termination on success or crash (obstacle or field edge); v1: on success only.
+    Truncation at 100 steps.
 
     ## Arguments
 
@@ -91,6 +95,9 @@ class UAVNavObstaclesEnv(UAVNavEnv):
 
     ## Version History
 
+    * v1: ``crash_rule="stop"``: an obstacle or the field edge blocks the UAV and the episode
+      goes on. With v0's rule no algorithm beat the random policy even at 1,000 episodes; the
+      diagnosis and the one-change experiment are in docs/envs.md.
     * v0: initial version (PAMDP-Bench 0.1).
     """
 

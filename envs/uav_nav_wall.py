@@ -1,4 +1,5 @@
-"""``PAMDP/UAVNavWall-v0``: a wall with one narrow gap between the start and most goals."""
+"""``PAMDP/UAVNavWall-v0`` and ``-v1``: a wall with one narrow gap between the start and most
+goals (v1: touching the wall stops the UAV instead of ending the episode)."""
 
 from __future__ import annotations
 
@@ -101,8 +102,10 @@ class UAVNavWallEnv(UAVNavEnv):
 
     ## Reward
 
-    -1 per step, 0 on reaching the target area (radius 10 m); touching the wall or leaving the
-    field gives ``crash_reward`` (default -100, never better than a timeout).
+    -1 per step, 0 on reaching the target area (radius 10 m). v0 (``crash_rule="end"``):
+    touching the wall or leaving the field gives ``crash_reward`` (default -100, never better
+    than a timeout). v1 (``crash_rule="stop"``): such a step leaves the UAV where it was, at
+    rest (``info["blocked"]``), and costs -1 like any other; ``crash_reward`` is unused.
 
     ## Starting State
 
@@ -111,7 +114,7 @@ class UAVNavWallEnv(UAVNavEnv):
 
     ## Episode End
 
-    Termination on success or crash; truncation at 100 steps.
+    v0: termination on success or crash; v1: on success only. Truncation at 100 steps.
 
     ## Arguments
 
@@ -120,6 +123,10 @@ class UAVNavWallEnv(UAVNavEnv):
 
     ## Version History
 
+    * v1: ``crash_rule="stop"``: the wall or the field edge blocks the UAV and the episode goes
+      on. Under v0's rule no training run ever reached the far side of the wall, so hindsight
+      had no goal there to relabel to; the diagnosis and the one-change experiment are in
+      docs/envs.md.
     * v0: initial version (PAMDP-Bench 0.1).
     """
 

@@ -49,20 +49,34 @@ OPTION_SETS: dict[str, dict[str, Any]] = {
     "require_stop": {"require_stop": True},
     "paper_crash": {"crash_reward": -1.0},
 }
+END_RULE: dict[str, Any] = {"crash_rule": "end"}
+"""The tests of crash endings run every id under the end rule, a -v1 registered with the stop
+rule included; the stop rule itself is tested in test_env_rules.py."""
+
+
+def expected_info(task: NavTask, *, is_success: bool, crashed: bool) -> dict[str, bool]:
+    """A single env's step info: ``is_success``, ``crashed`` and, under the stop rule only,
+    ``blocked`` (False here: for steps that touched nothing)."""
+    info = {"is_success": is_success, "crashed": crashed}
+    if task.cfg.crash_rule == "stop":
+        info["blocked"] = False
+    return info
+
 
 Action = tuple[Any, tuple[np.ndarray, np.ndarray]]
 
 
 def env_available(env_id: str) -> bool:
     """The module that implements ``env_id`` exists (it may still fail to import: that fails)."""
-    return importlib.util.find_spec(envs.ENV_IDS[env_id][0]) is not None
+    return importlib.util.find_spec(envs.ENV_IDS[env_id].module) is not None
 
 
 @pytest.fixture(scope="session", params=list(envs.ENV_IDS))
 def env_id(request: pytest.FixtureRequest) -> str:
     """Every registered env id."""
     if not env_available(request.param):
-        pytest.skip(f"{request.param}: module {envs.ENV_IDS[request.param][0]} does not exist yet")
+        module = envs.ENV_IDS[request.param].module
+        pytest.skip(f"{request.param}: module {module} does not exist yet")
     return request.param
 
 

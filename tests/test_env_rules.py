@@ -122,8 +122,8 @@ def test_stop_rule_blocks_at_the_edge_and_the_episode_goes_on(env_id: str) -> No
     assert np.all(np.abs(task.pos[0]) <= task.cfg.field_half_size), "never left the field"
 
 
-def test_end_rule_still_crashes(env_id: str) -> None:
-    env = gym.make(env_id).unwrapped
+def test_end_rule_crashes(env_id: str) -> None:
+    env = gym.make(env_id, crash_rule="end").unwrapped
     rewards, infos, terminated = _fly_into_edge(env)
     assert terminated and infos[-1] == {"is_success": False, "crashed": True}
     assert rewards[-1] == _task(env).cfg.crash_reward
@@ -196,3 +196,16 @@ def test_vector_env_equals_single_envs(env_id: str, options: dict[str, Any]) -> 
 def test_bad_option_names_what_is_allowed(key: str, value: str, allowed: str) -> None:
     with pytest.raises(ValueError, match=rf"{key}='{value}' is not allowed.*{allowed}"):
         gym.make("PAMDP/UAVNav-v0", **{key: value})
+
+
+@pytest.mark.parametrize("name", ["UAVNavObstacles", "UAVNavWall"])
+def test_v1_is_v0_with_the_stop_rule(name: str) -> None:
+    """The v1 ids are their v0 class with ``crash_rule="stop"`` and nothing else; making a v0
+    says (gymnasium's deprecation note) that a newer version exists."""
+    v0, v1 = envs.ENV_IDS[f"PAMDP/{name}-v0"], envs.ENV_IDS[f"PAMDP/{name}-v1"]
+    assert (v1.module, v1.cls, v1.vector_entry_point) == (v0.module, v0.cls, v0.vector_entry_point)
+    assert v0.kwargs == {} and v1.kwargs == STOP_RULE
+    with pytest.warns(DeprecationWarning, match="out of date"):
+        gym.make(f"PAMDP/{name}-v0")
+    a, b = gym.make(f"PAMDP/{name}-v1"), gym.make(f"PAMDP/{name}-v0", **STOP_RULE)
+    assert _task(a).cfg == _task(b).cfg

@@ -18,7 +18,15 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import OPTION_SETS, MixedPolicy, assert_mentions_bounds, param_highs, steer
+from conftest import (
+    END_RULE,
+    OPTION_SETS,
+    MixedPolicy,
+    assert_mentions_bounds,
+    expected_info,
+    param_highs,
+    steer,
+)
 from gymnasium.utils.env_checker import check_env
 from hypothesis import given
 from hypothesis import strategies as st
@@ -96,11 +104,16 @@ def test_render_without_mode_returns_none(env_id: str) -> None:
 def test_registration(env_id: str) -> None:
     spec = gym.spec(env_id)
     assert spec.max_episode_steps == envs.MAX_EPISODE_STEPS
-    module, cls, vector = envs.ENV_IDS[env_id]
+    entry = envs.ENV_IDS[env_id]
     env = _make(env_id)
-    assert type(env.unwrapped).__name__ == cls
-    assert type(env.unwrapped).__module__ == module
-    assert spec.vector_entry_point == vector
+    assert type(env.unwrapped).__name__ == entry.cls
+    assert type(env.unwrapped).__module__ == entry.module
+    assert spec.vector_entry_point == entry.vector_entry_point
+    # A version's options are its defaults, in the single and in the vector env.
+    assert spec.kwargs == entry.kwargs
+    vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+    for key, value in entry.kwargs.items():
+        assert getattr(_task(env).cfg, key) == value == getattr(vec.unwrapped.task.cfg, key)
     # The single env is the batch of one: its spaces are the task's.
     assert env.observation_space == _task(env).observation_space
     assert env.action_space == _task(env).action_space
@@ -281,7 +294,7 @@ def test_rollout_invariants(env_id: str, seed: int, option_set: str) -> None:
         _assert_observation_layout(task, obs)
         assert reward in (-1.0, 0.0, crash_reward)
         assert isinstance(reward, float) and isinstance(terminated, bool)
-        assert set(info) == {"is_success", "crashed"}
+        assert set(info) == set(expected_info(task, is_success=False, crashed=False))
         step = task.speed[0] * dyn.dt
         x, y = task.pos[0]
         assert abs(x - (pos[0] + step * math.cos(task.heading[0]))) <= 1e-9
@@ -289,7 +302,9 @@ def test_rollout_invariants(env_id: str, seed: int, option_set: str) -> None:
         assert 0.0 <= task.speed[0] <= dyn.max_speed
         assert abs(task.turn_rate[0]) <= dyn.max_turn_rate
         assert -math.pi <= task.heading[0] < math.pi
-        if action[0] == TURN:
+        if info.get("blocked"):  # the stop rule: stopped where it was (test_env_rules.py)
+            assert task.speed[0] == task.turn_rate[0] == 0.0
+        elif action[0] == TURN:
             assert task.speed[0] == speed
         else:
             assert task.turn_rate[0] == 0.0
@@ -375,7 +390,7 @@ def test_one_turn_from_rest(env_id: str, sign: float) -> None:
     )
     assert obs["observation"][5] == np.float32(sign * expected_rate / dyn.max_turn_rate)
     assert (reward, terminated, truncated) == (-1.0, False, False)
-    assert info == {"is_success": False, "crashed": False}
+    assert info == expected_info(task, is_success=False, crashed=False)
 
 
 def test_partial_turn_and_turn_rate_clip(env_id: str) -> None:
@@ -494,8 +509,9 @@ def test_timeout_return(env_id: str) -> None:
 
 
 def test_leaving_the_field_crashes(env_id: str, options: dict[str, Any]) -> None:
-    """Flying out (goal moved out of reach) ends the episode with crash_reward and crashed."""
-    env = _make(env_id, **options).unwrapped  # the goal is moved outside the space
+    """Flying out (goal moved out of reach) ends the episode with crash_reward and crashed
+    (the end rule; ``END_RULE``)."""
+    env = _make(env_id, **options, **END_RULE).unwrapped  # the goal is moved outside the space
     env.reset(seed=0)
     task = _task(env)
     task.goal[:] = 50.0 * task.cfg.field_half_size  # unreachable
@@ -511,8 +527,9 @@ def test_leaving_the_field_crashes(env_id: str, options: dict[str, Any]) -> None
 
 
 def test_touching_an_obstacle_crashes(env_id: str) -> None:
-    """Variants: steering into an obstacle inside the field ends the episode as a crash."""
-    env = _make(env_id).unwrapped  # the goal is moved outside the space
+    """Variants: steering into an obstacle inside the field ends the episode as a crash
+    (the end rule; ``END_RULE``)."""
+    env = _make(env_id, **END_RULE).unwrapped  # the goal is moved outside the space
     task = _task(env)
     for seed in range(5):
         env.reset(seed=seed)

@@ -15,7 +15,15 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from conftest import OPTION_SETS, MixedPolicy, param_highs, random_single_action, rollout, steer
+from conftest import (
+    END_RULE,
+    OPTION_SETS,
+    MixedPolicy,
+    param_highs,
+    random_single_action,
+    rollout,
+    steer,
+)
 from gymnasium.wrappers import TimeLimit
 from hypothesis import given
 from hypothesis import strategies as st
@@ -71,8 +79,9 @@ def test_step_equals_compute_functions(env_id: str, seed: int, option_set: str) 
 
 
 def test_rollouts_reach_every_outcome(env_id: str) -> None:
-    """The policy used by the property tests produces successes and crashes on every env."""
-    env = gym.make(env_id)
+    """The policy used by the property tests produces successes and crashes on every env
+    (under the end rule)."""
+    env = gym.make(env_id, **END_RULE)
     data = _collect(env, 0, 1500)
     success = data["term"] & ~data["crashed"]
     assert success.sum() >= 3
@@ -301,7 +310,7 @@ def test_crash_never_beats_timeout(env_id: str, seed: int, prefix: int, angle: f
     than the all-timeout return -max_episode_steps."""
     limit = gym.spec(env_id).max_episode_steps
     assert limit == envs.MAX_EPISODE_STEPS
-    total, steps, info = _fly_out(env_id, seed, prefix, angle)
+    total, steps, info = _fly_out(env_id, seed, prefix, angle, **END_RULE)
     assert info["crashed"] and info["terminated"] and not info["is_success"]
     crash_reward = gym.make(env_id).unwrapped.config.crash_reward
     assert total == -(steps - 1) + crash_reward
@@ -312,7 +321,7 @@ def test_fast_exit_beats_timeout_when_paper_literal(env_id: str) -> None:
     """crash_reward=-1.0 (paper-literal): flying straight out at full power ends the episode
     with a return far above the timeout's -max_episode_steps: why the default is -100."""
     limit = gym.spec(env_id).max_episode_steps
-    env = gym.make(env_id, crash_reward=-1.0)
+    env = gym.make(env_id, crash_reward=-1.0, **END_RULE)
     env.reset(seed=0)
     env.unwrapped.task.goal[:] = -env.unwrapped.task.cfg.field_half_size  # a far corner
     high = param_highs(env.unwrapped.task)
@@ -328,7 +337,7 @@ def test_fast_exit_beats_timeout_when_paper_literal(env_id: str) -> None:
     assert total == -float(steps)
     assert total > -limit
     # The same flight with the default rule returns less than the timeout.
-    default = gym.make(env_id)
+    default = gym.make(env_id, **END_RULE)
     default.reset(seed=0)
     default.unwrapped.task.goal[:] = -default.unwrapped.task.cfg.field_half_size
     total_default = 0.0
@@ -343,6 +352,6 @@ def test_fast_exit_beats_timeout_when_paper_literal(env_id: str) -> None:
 @given(seed=SEEDS, prefix=st.integers(0, 40), angle=st.floats(-math.pi / 4, math.pi / 4))
 def test_paper_literal_crash_return(env_id: str, seed: int, prefix: int, angle: float) -> None:
     """crash_reward=-1.0: a crash at step t returns exactly -t (the episode just ends)."""
-    total, steps, info = _fly_out(env_id, seed, prefix, angle, crash_reward=-1.0)
+    total, steps, info = _fly_out(env_id, seed, prefix, angle, crash_reward=-1.0, **END_RULE)
     assert info["crashed"] and info["terminated"]
     assert total == -float(steps)

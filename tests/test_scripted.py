@@ -17,12 +17,15 @@ from benchmark.references import first_episodes
 from envs.dynamics import TURN
 from envs.scripted import ScriptedController
 
-# Stated minimum success of the scripted controller per env, and goals checked in the test.
+# Stated minimum success of the scripted controller per env (issue 13: >= 0.99 on every env),
+# and the goals checked in the test.
 SCRIPTED_MIN_SUCCESS = {
-    "PAMDP/UAVNav-v0": (0.95, 1000),
-    "PAMDP/UAVNavObstacles-v0": (0.95, 200),
-    "PAMDP/UAVNavWall-v0": (0.95, 200),
-    "PAMDP/UAVNavClutter-v0": (0.95, 200),
+    "PAMDP/UAVNav-v0": (0.99, 1000),
+    "PAMDP/UAVNavObstacles-v0": (0.99, 200),
+    "PAMDP/UAVNavWall-v0": (0.99, 200),
+    "PAMDP/UAVNavObstacles-v1": (0.99, 200),
+    "PAMDP/UAVNavWall-v1": (0.99, 200),
+    "PAMDP/UAVNavClutter-v0": (0.99, 200),
 }
 
 

@@ -144,7 +144,8 @@ def _assert_core_equal(t: int, out_n: tuple, out_s: tuple) -> None:
 def test_make_vec_returns_native_env(env_id: str, n: int) -> None:
     vec = _native(env_id, n)
     assert isinstance(vec, UAVNavVectorEnv)
-    assert type(vec).__module__ + ":" + type(vec).__name__ == envs.ENV_IDS[env_id][2]
+    entry_point = envs.ENV_IDS[env_id].vector_entry_point
+    assert type(vec).__module__ + ":" + type(vec).__name__ == entry_point
     assert vec.num_envs == n
     assert vec.max_episode_steps == gym.spec(env_id).max_episode_steps
     assert isinstance(vec.metadata["autoreset_mode"], AutoresetMode)

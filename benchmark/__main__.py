@@ -23,6 +23,7 @@ import argparse
 import math
 import platform
 import sys
+import time
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -131,32 +132,39 @@ def cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def append_run_log(root: Path, name: str, started: str, report: Any) -> None:
-    """One JSON line per ``run`` in ``<results>/run_log.jsonl``: what ran, how long, how busy
-    the workers were, and from which commit (the report's timing section reads it)."""
+def append_run_log(
+    root: Path, command: str, name: str, started: str, wall_s: float, report: Any = None
+) -> None:
+    """One JSON line per ``run`` or ``rollouts`` in ``<results>/run_log.jsonl``: what ran, how
+    long, on what machine and from which commit; for ``run`` also how busy the workers were
+    (the report's Runs section and the README's timing section read it)."""
     import json
     import os
 
     from benchmark.store import git_commit
 
-    entry = {
+    entry: dict[str, Any] = {
+        "command": command,
         "experiments": name,
         "started": started,
         "ended": datetime.now(UTC).isoformat(timespec="seconds"),
-        "wall_s": round(report.wall_s, 1),
-        "workers": report.workers,
-        "busy_s": round(report.busy_s, 1),
-        "utilisation": round(report.utilisation, 3),
-        "ran": len(report.ran),
-        "copied": len(report.copied),
-        "skipped": len(report.skipped),
-        "failed": len(report.failed),
-        "seed_episodes_trained": sum(j.seed_episodes for j in report.ran),
+        "wall_s": round(wall_s, 1),
         "cpu_count": os.cpu_count(),
         "cpu_model": cpu_model(),
         "platform": platform.platform(),
         "git": git_commit(),
     }
+    if report is not None:
+        entry |= {
+            "workers": report.workers,
+            "busy_s": round(report.busy_s, 1),
+            "utilisation": round(report.utilisation, 3),
+            "ran": len(report.ran),
+            "copied": len(report.copied),
+            "skipped": len(report.skipped),
+            "failed": len(report.failed),
+            "seed_episodes_trained": sum(j.seed_episodes for j in report.ran),
+        }
     root.mkdir(parents=True, exist_ok=True)
     with open(root / "run_log.jsonl", "a") as fh:
         fh.write(json.dumps(entry, sort_keys=True) + "\n")
@@ -202,7 +210,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     started = datetime.now(UTC).isoformat(timespec="seconds")
     report = run_jobs(jobs, name, store, executor, show_progress=not args.no_progress)
     print(f"{name}: {report.summary()}")
-    append_run_log(store.root, name, started, report)
+    append_run_log(store.root, "run", name, started, report.wall_s, report)
     for job, message in report.failed:
         print(f"  failed: {job.describe()}: {message}", file=sys.stderr)
     failed = len(report.failed)
@@ -310,10 +318,12 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     from benchmark.rollouts import write_joint_trajectories, write_trajectories
 
     root = Path(args.results)
+    started, start = datetime.now(UTC).isoformat(timespec="seconds"), time.perf_counter()
     print(f"wrote {write_references(root, args.eval_goals)}")
     written = write_trajectories(root) + write_joint_trajectories(root)
     for path in written + write_episode_logs(root):
         print(f"wrote {path}")
+    append_run_log(root, "rollouts", "rollouts", started, time.perf_counter() - start)
     return 0
 
 

@@ -10,7 +10,9 @@
 - ``summary``: final success mean ± std per run, one column per env (never multi_agent);
 - ``multi_agent``: ``tables/multi_agent.md`` without its title (team / individual success,
   collision rate per run), or a note that there are no multi-UAV results yet;
-- ``reproduce``: seed-episodes and summed job wall time per experiment, from the manifests.
+- ``reproduce``: seed-episodes and summed job wall time per experiment, from the manifests;
+- ``timing``: the machine and the wall time of every ``benchmark run`` and ``rollouts`` into
+  the results root, from its ``run_log.jsonl`` (:func:`paper_figures.report.runs_table`).
 """
 
 from __future__ import annotations
@@ -21,9 +23,12 @@ from pathlib import Path
 
 import pandas as pd
 
-SECTIONS = ("claims", "why", "summary", "multi_agent", "reproduce")
-SUMMARY_EXPERIMENTS = ("fig3", "fig4", "baselines")
-"""Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``);
+from paper_figures.report import machine, run_log, runs_table
+
+SECTIONS = ("claims", "why", "summary", "multi_agent", "reproduce", "timing")
+SUMMARY_EXPERIMENTS = ("fig3", "fig4", "baselines", "obstacles_long", "obstacles_v1")
+"""Experiments shown in the README summary (``obstacles`` is a subset of ``baselines``; the
+last two are the obstacle envs v0 and v1 at 1,000 episodes);
 if none of them has results, every experiment but ``multi_agent`` is shown."""
 REPRODUCE_EXPERIMENTS = ("fig3", "fig4", "obstacles", "baselines", "multi_agent")
 """What ``make reproduce`` trains (the Makefile's EXPERIMENTS); other experiments in the
@@ -124,6 +129,16 @@ def reproduce_section(root: Path) -> str:
     return "\n".join(lines)
 
 
+def timing_section(root: Path) -> str:
+    entries = run_log(root)
+    if not entries:
+        return "No `run_log.jsonl` in the results root yet (no `benchmark run` into it)."
+    return (
+        f"Measured on {machine(entries)}, from `results/run_log.jsonl` (one row per "
+        "`python -m benchmark run` or `rollouts` of the committed run):\n\n" + runs_table(entries)
+    )
+
+
 def update_readme(root: str | Path, readme: str | Path = "README.md") -> list[str]:
     """Rewrite the marked sections of ``readme``; returns the names of those replaced."""
     root, readme = Path(root), Path(readme)
@@ -134,6 +149,7 @@ def update_readme(root: str | Path, readme: str | Path = "README.md") -> list[st
         "summary": summary_section,
         "multi_agent": multi_agent_section,
         "reproduce": reproduce_section,
+        "timing": timing_section,
     }
     done = []
     for name in SECTIONS:

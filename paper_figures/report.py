@@ -93,32 +93,52 @@ def run_log(root: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
-def runs_section(root: Path) -> str:
-    """The wall time, worker count and core utilisation of every ``benchmark run``."""
-    entries = run_log(root)
-    if not entries:
-        return ""
-    header = ["experiments", "started", "wall time", "workers", "busy", "seed-episodes", "commit"]
+def runs_table(entries: list[dict]) -> str:
+    """One row per logged ``benchmark run`` / ``rollouts``: command, experiments, start, wall
+    time, workers, share of the workers' time spent training (busy), seed-episodes trained
+    (copied jobs not counted) and commit; a last row sums the wall times."""
+    header = ["command", "experiments", "started", "wall time", "workers", "busy"]
+    header += ["seed-episodes", "commit"]
     rows = []
     for e in entries:
         git = e.get("git") or {}
         commit = f"{str(git.get('commit') or '')[:12]}{' (dirty)' if git.get('dirty') else ''}"
+        is_run = e.get("command", "run") == "run"
         rows.append(
             [
-                str(e["experiments"]),
+                e.get("command", "run"),
+                str(e["experiments"]) if is_run else "",
                 str(e["started"]),
                 f"{e['wall_s'] / 60:.1f} min",
-                str(e["workers"]),
-                f"{100 * e['utilisation']:.0f}%",
-                f"{e['seed_episodes_trained']:,}",
+                str(e.get("workers", 1)),
+                f"{100 * e['utilisation']:.0f}%" if is_run else "-",
+                f"{e['seed_episodes_trained']:,}" if is_run else "-",
                 commit,
             ]
         )
+    total = sum(e["wall_s"] for e in entries) / 60
+    rows.append(["all", "", "", f"{total:.1f} min", "", "", "", ""])
+    return markdown_table(header, rows)
+
+
+def machine(entries: list[dict]) -> str:
+    """The machine of the last logged entry: CPU model, CPU count, platform."""
+    last = entries[-1]
     return (
-        "## Runs\n\nEvery `python -m benchmark run` into this store (`run_log.jsonl`): wall time, "
-        "workers, the share of the workers' time spent training (busy), seed-episodes "
-        "trained (copied jobs not counted) and commit; "
-        f"{entries[-1]['cpu_count']} CPUs.\n\n" + markdown_table(header, rows)
+        f"{last.get('cpu_model', 'unknown CPU')}, {last['cpu_count']} CPUs, "
+        f"{last.get('platform', 'unknown platform')}"
+    )
+
+
+def runs_section(root: Path) -> str:
+    """The wall time, worker count and core utilisation of every ``benchmark run`` and
+    ``benchmark rollouts`` into the store."""
+    entries = run_log(root)
+    if not entries:
+        return ""
+    return (
+        "## Runs\n\nEvery `python -m benchmark run` and `rollouts` into this store "
+        f"(`run_log.jsonl`), on {machine(entries)}.\n\n" + runs_table(entries)
     )
 
 

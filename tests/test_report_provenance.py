@@ -10,6 +10,7 @@ from pathlib import Path
 from synthetic_store import paper_like_store, write_job
 
 from paper_figures.load import load_results
+from paper_figures.readme import update_readme
 from paper_figures.report import code_state, provenance, runs_section
 
 CLEAN = "0123456789abcdef0123456789abcdef01234567"
@@ -57,9 +58,26 @@ def test_runs_section_from_the_run_log(tmp_path: Path) -> None:
         "cpu_count": 2,
         "git": {"commit": CLEAN, "dirty": False},
     }
-    (tmp_path / "run_log.jsonl").write_text(json.dumps(entry) + "\n")
+    rollouts = {
+        "command": "rollouts",
+        "experiments": "rollouts",
+        "started": "2026-12-15T10:06:00+00:00",
+        "wall_s": 90.0,
+        "cpu_count": 2,
+        "cpu_model": "Test CPU",
+        "platform": "Linux-test",
+        "git": {"commit": CLEAN, "dirty": False},
+    }
+    lines = [json.dumps(entry), json.dumps({"command": "run", **entry}), json.dumps(rollouts)]
+    (tmp_path / "run_log.jsonl").write_text("\n".join(lines) + "\n")
     text = runs_section(tmp_path)
-    assert (
-        "| fig3+fig4 | 2026-12-15T10:00:00+00:00 | 5.0 min | 2 | 95% | 20,000 | 0123456789ab |"
-        in text
-    )
+    row = "| fig3+fig4 | 2026-12-15T10:00:00+00:00 | 5.0 min | 2 | 95% | 20,000 | 0123456789ab |"
+    assert text.count(f"| run {row}") == 2  # an entry without "command" is a run (older logs)
+    assert "| rollouts |  | 2026-12-15T10:06:00+00:00 | 1.5 min | 1 | - | - | 0123456789ab |" in text
+    assert "| all |  |  | 11.5 min |" in text
+    assert "on Test CPU, 2 CPUs, Linux-test" in text
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- timing:start -->\nold\n<!-- timing:end -->\nend\n")
+    assert update_readme(tmp_path, readme) == ["timing"]
+    body = readme.read_text()
+    assert "old" not in body and f"| run {row}" in body and "Test CPU, 2 CPUs" in body

@@ -12,6 +12,12 @@ need more than a success rate (``python -m benchmark rollouts`` writes them):
   ``seed, goal, outcome, length, x, y, goal_x, goal_y`` (where it ended and where it should
   have), for every single-agent run of :data:`EPISODE_EXPERIMENTS`.
 
+- ``rollouts/<experiment>/<env>/layout.json``: beside the episode logs of an env, its field
+  and fixed obstacles (:func:`env_layout`: ``env``, ``field_half_size``, ``circles`` ``[cx,
+  cy, r]``, ``rects`` ``[x0, y0, x1, y1]`` in m, ``redrawn_per_episode``), which the
+  terminal-position maps draw. An env that draws its obstacles every episode (UAVNavClutter)
+  has no fixed circles and ``redrawn_per_episode`` true.
+
 Episodes are played exactly as the evaluator plays them (the one stepping loop, each member
 on the goals ``EVAL_SEED + j``), so their outcomes are the final row of ``eval.csv``. Floats
 are rounded to 4 decimals and gzip is written without a timestamp: the files are
@@ -25,6 +31,7 @@ import gzip
 import io
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,6 +40,7 @@ from benchmark.batched import SingleAgentEnvs
 from benchmark.episodes import Action, AgentPolicy, Observer, play
 from benchmark.jobs import load_policy, slug
 from benchmark.store import atomic_write
+from envs.task import NavTask
 
 STEP_RUNS: dict[str, tuple[str, ...] | None] = {
     "fig3": ("HER-PDQN",),
@@ -40,7 +48,7 @@ STEP_RUNS: dict[str, tuple[str, ...] | None] = {
     "ablations": None,  # every run
 }
 """Runs (experiment -> labels, None = all) that get a per-step log."""
-EPISODE_EXPERIMENTS = ("fig3", "obstacles", "obstacles_long")
+EPISODE_EXPERIMENTS = ("fig3", "obstacles", "obstacles_long", "obstacles_v1")
 """Experiments whose single-agent runs get a per-episode log."""
 STEP_COLUMNS = ("seed", "goal", "t", "x", "y", "heading", "k", "param", "outcome")
 EPISODE_COLUMNS = ("seed", "goal", "outcome", "length", "x", "y", "goal_x", "goal_y")
@@ -122,6 +130,33 @@ def log_policy(policy_path: Path) -> tuple[list[list[str]], list[list[str]]]:
     return steps, episodes
 
 
+def env_layout(env_id: str, env_options: dict[str, Any]) -> dict[str, Any]:
+    """The field and fixed obstacles of ``env_id`` under ``env_options`` (``NavTask.layout(0)``
+    of its task). A task that draws obstacles per episode (it overrides
+    ``NavTask.start_obstacles``, as UAVNavClutter does) has ``redrawn_per_episode`` true and no
+    fixed circles: its discs differ from episode to episode."""
+    env = SingleAgentEnvs(env_id, 1, dict(env_options))
+    task = env.task
+    redrawn = type(task).start_obstacles is not NavTask.start_obstacles
+    circles, rects = task.layout(0)
+    half = float(task.cfg.field_half_size)
+    env.close()
+    return {
+        "env": env_id,
+        "field_half_size": half,
+        "circles": [] if redrawn else np.asarray(circles, dtype=float).reshape(-1, 3).tolist(),
+        "rects": np.asarray(rects, dtype=float).reshape(-1, 4).tolist(),
+        "redrawn_per_episode": redrawn,
+    }
+
+
+def _layout_json(policy: Path) -> bytes:
+    """layout.json of the env of the run that saved ``policy`` (its config's env options)."""
+    config = json.loads((policy.parent / "config.json").read_text())
+    doc = env_layout(config["env"], config.get("env_options") or {})
+    return (json.dumps(doc, indent=1) + "\n").encode()
+
+
 def _csv(columns: tuple[str, ...], rows: list[list[str]]) -> bytes:
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
@@ -152,6 +187,7 @@ def _runs(root: Path, experiment: str) -> dict[tuple[str, str], list[Path]]:
 def write_episode_logs(root: Path) -> list[Path]:
     """Every log the store's runs call for (module docstring); returns the written paths."""
     written: list[Path] = []
+    layouts: dict[Path, bytes] = {}  # env folder -> its layout.json
     for experiment in sorted(set(STEP_RUNS) | set(EPISODE_EXPERIMENTS)):
         labels = STEP_RUNS.get(experiment, ())
         for (env_id, label), policies in sorted(_runs(root, experiment).items()):
@@ -174,4 +210,9 @@ def write_episode_logs(root: Path) -> list[Path]:
                 path = base.with_name(base.name + ".episodes.csv")
                 atomic_write(path, _csv(EPISODE_COLUMNS, episodes))
                 written.append(path)
+                if base.parent not in layouts:  # the env's first run (sorted by label)
+                    layouts[base.parent] = _layout_json(policies[0])
+    for folder, data in sorted(layouts.items()):
+        atomic_write(folder / "layout.json", data)
+        written.append(folder / "layout.json")
     return written

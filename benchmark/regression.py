@@ -176,8 +176,9 @@ def rows_json(rows: list[Row], thresholds: list[Threshold]) -> str:
     return json.dumps({"passed": all(r.status == "PASS" for r in rows), "rows": payload}, indent=2)
 
 
-MARGIN = 0.05
-"""Slack below the lowest (above the highest) calibration group mean."""
+Z_FALSE_ALARM = 2.3263
+"""Standard-normal quantile of 0.99: a limit this many group sds from the groups' mean is
+crossed by 1 in 100 draws of luck alone (one-sided, normal approximation)."""
 Z_90 = 1.2816
 """Standard-normal quantile of 0.9: a drop of drop_50 + Z_90 group sds fails 90% of draws."""
 
@@ -185,9 +186,10 @@ Z_90 = 1.2816
 def calibrate(results: str | Path, experiment: str = "ci_calibration") -> pd.DataFrame:
     """Threshold suggestions from the calibration experiment: the ``ci`` runs on many
     disjoint seed groups of the ``ci`` size. Per run: every group's mean final success, and
-    ``min_success`` = lowest group mean - MARGIN (rounded down to 0.01), ``max_success`` =
-    highest group mean + MARGIN (rounded up). A correct change that only reshuffles luck
-    stays inside the range the groups span; a broken learner falls far below it.
+    ``min_success`` = mean - Z_FALSE_ALARM group sds, never above the lowest group (rounded
+    down to 0.01); ``max_success`` = mean + Z_FALSE_ALARM sds, never below the highest group
+    (rounded up). A correct change that only reshuffles luck crosses a limit about once in
+    100 draws (and no calibration group does); a broken learner falls far below it.
 
     How fine the guard is (docs/ci.md): ``drop_50`` = mean of the group means - min_success,
     the drop in expected success that fails ``make regression`` for half of the seed draws
@@ -213,8 +215,11 @@ def calibrate(results: str | Path, experiment: str = "ci_calibration") -> pd.Dat
     )
     sizes = finals.groupby(["env", "label", "first_seed"]).size().groupby(["env", "label"])
     out.insert(1, "seeds_per_group", sizes.min())
-    out["min_success"] = (np.floor((out["lowest"] - MARGIN) * 100) / 100).clip(lower=0.0)
-    out["max_success"] = (np.ceil((out["highest"] + MARGIN) * 100) / 100).clip(upper=1.0)
+    spread = Z_FALSE_ALARM * out["group_sd"]
+    low = np.minimum(out["mean"] - spread, out["lowest"])
+    high = np.maximum(out["mean"] + spread, out["highest"])
+    out["min_success"] = (np.floor(low * 100 + 1e-9) / 100).clip(lower=0.0)
+    out["max_success"] = (np.ceil(high * 100 - 1e-9) / 100).clip(upper=1.0)
     has_min = out["min_success"] > 0.0
     out["drop_50"] = (out["mean"] - out["min_success"]).where(has_min)
     out["drop_90"] = (out["drop_50"] + Z_90 * out["group_sd"]).where(has_min)

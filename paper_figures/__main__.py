@@ -4,7 +4,8 @@
   (default ``paper_figures/output``), with ``figures.json`` (names, captions, skipped ones);
 - ``tables``: ``<results>/tables/summary.{md,csv,tex}``, ``claims.{md,csv}``, ``why.md``
   and, if experiments ``ablations`` / ``multi_agent`` have results, ``ablations.{md,csv}`` /
-  ``multi_agent.{md,csv}`` (else a skip message each);
+  ``multi_agent.{md,csv}``, and if ``diagnostics/`` holds a diagnosed run ``diagnosis.{md,csv}``
+  (else a skip message each);
 - ``report``: the tables and ``<results>/report.md`` (embedding the figures in ``--out``);
 - ``all``: figures, then tables and report;
 - ``readme``: the README's marked result sections from the tables (``paper_figures.readme``).
@@ -57,6 +58,11 @@ def main(argv: list[str] | None = None) -> int:
         no_ablations = missing(results)
         if no_ablations:
             print(f"skipped ablations table: {no_ablations}")
+        from paper_figures.diagnosis import NO_DIAGNOSIS, diagnoses
+
+        diagnosed = bool(diagnoses(results.root)[0])
+        if not diagnosed:
+            print(f"skipped diagnosis table: {NO_DIAGNOSIS}")
     if args.command == "tables":
         from paper_figures.tables import write_tables
 
@@ -68,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         path = build_report(results, out)
         tables = "summary.* claims.* why.md" + ("" if no_ablations else " ablations.*")
         tables += "" if why else " multi_agent.*"
+        tables += " diagnosis.*" if diagnosed else ""
         print(f"wrote {results.root / 'tables'}/{tables} and {path}")
     if args.command == "readme":
         from paper_figures.readme import update_readme

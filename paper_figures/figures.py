@@ -12,7 +12,9 @@ warning, printed to stderr and listed under ``warnings`` in figures.json.
 - ``fig5``, ``trajectories_<name>``: :mod:`paper_figures.trajectories`;
 - ``her_readings``, ``ablations``: :mod:`paper_figures.reading_figures`;
 - ``aggregate_<experiment>``: :mod:`paper_figures.aggregates`;
-- ``multi_agent_curves``, ``multi_agent_episode_<label>``: :mod:`paper_figures.multi_uav`.
+- ``multi_agent_curves``, ``multi_agent_episode_<label>``: :mod:`paper_figures.multi_uav`;
+- ``diagnosis_<env>``: :mod:`paper_figures.diagnosis_figures` (``diagnostics/``);
+- ``terminal_<experiment>``: :mod:`paper_figures.terminal` (obstacle envs' episode logs).
 """
 
 from __future__ import annotations
@@ -27,12 +29,14 @@ from typing import Any
 from paper_figures.ablations import ABLATIONS
 from paper_figures.aggregates import aggregate
 from paper_figures.curves import PAPER_EXPERIMENTS, curves, fig3, fig4
+from paper_figures.diagnosis_figures import diagnosis_jobs
 from paper_figures.load import MULTI_AGENT, Results
 from paper_figures.multi_uav import multi_jobs
 from paper_figures.plotting import Skip, Unbacked
 from paper_figures.reading_figures import ablations, her_readings
 from paper_figures.readings import HER_READINGS
 from paper_figures.run_styles import collect_warnings
+from paper_figures.terminal import terminal_jobs
 from paper_figures.trajectories import fig5, trajectory_figure
 from paper_figures.views import experiments
 
@@ -75,6 +79,7 @@ def build_figures(results: Results, out: Path, verbose: bool = True) -> FigureLo
         if name != "fig5":
             jobs.append((f"trajectories_{name}", lambda n=name: trajectory_figure(results, out, n)))
     jobs += multi_jobs(results, out, verbose)
+    jobs += diagnosis_jobs(results, out) + terminal_jobs(results, out)
     for name, make in jobs:
         try:
             with collect_warnings() as found:

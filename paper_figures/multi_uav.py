@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, Rectangle
+from matplotlib.patches import Circle
 
 from paper_figures import metrics, style
 from paper_figures.formatting import env_name, fmt_m
@@ -30,7 +30,9 @@ from paper_figures.plotting import (
     Skip,
     band,
     diverged_note,
+    draw_field,
     episode_axis,
+    field_axes,
     legend_label,
     require_run,
     seed_note,
@@ -166,9 +168,7 @@ def draw_multi_episode(ax: Axes, doc: dict[str, Any]) -> None:
     :data:`HEADING_EVERY` steps, start square, a cross where it collided; outcome legend."""
     half = float(doc.get("field_half_size", 100.0))
     radius = float(doc.get("goal_radius", 10.0))
-    ax.add_patch(
-        Rectangle((-half, -half), 2 * half, 2 * half, fill=False, edgecolor="black", lw=0.8)
-    )
+    draw_field(ax, half)
     arrow = 0.045 * half
     handles = []
     for j, uav in enumerate(doc["uavs"]):
@@ -264,11 +264,7 @@ def draw_multi_episode(ax: Axes, doc: dict[str, Any]) -> None:
             label="collision",
         ),
     ]
-    ax.set_xlim(-1.05 * half, 1.05 * half)
-    ax.set_ylim(-1.05 * half, 1.05 * half)
-    ax.set_aspect("equal")
-    ax.set_xlabel(style.POSITION_X)
-    ax.set_ylabel(style.POSITION_Y)
+    field_axes(ax, half)
     ax.figure.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=6)
 
 

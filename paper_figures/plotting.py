@@ -1,18 +1,20 @@
 """What every figure module shares: the :class:`Skip` of a figure its data does not allow,
 the :func:`styled` drawing context, the runs' styles (:func:`view_styles`), mean +- std
-bands, legend texts with the excluded diverged seeds, and the success / return panels of the
-learning-curve figures.
+bands, legend texts with the excluded diverged seeds, the success / return panels of the
+learning-curve figures, and the field with its obstacles (:func:`draw_field`,
+:func:`field_axes`) of the maps.
 """
 
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import matplotlib
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.patches import Circle, Rectangle
 from matplotlib.ticker import MaxNLocator
 
 from paper_figures import metrics, style
@@ -48,6 +50,36 @@ def styled(func: Callable[..., Any]) -> Callable[..., Any]:
             return func(*args, **kwargs)
 
     return wrapper
+
+
+def draw_field(
+    ax: Axes,
+    half: float,
+    circles: Iterable[Sequence[float]] = (),
+    rects: Iterable[Sequence[float]] = (),
+) -> None:
+    """The field's border (``[-half, half]^2``, m) and its obstacles in grey: circles
+    ``[cx, cy, r]`` and rectangles ``[x0, y0, x1, y1]``."""
+    ax.add_patch(
+        Rectangle((-half, -half), 2 * half, 2 * half, fill=False, edgecolor="black", lw=0.8)
+    )
+    for cx, cy, r in circles:
+        ax.add_patch(Circle((cx, cy), r, facecolor=style.OBSTACLE, edgecolor="#777777", lw=0.5))
+    for x0, y0, x1, y1 in rects:
+        ax.add_patch(
+            Rectangle(
+                (x0, y0), x1 - x0, y1 - y0, facecolor=style.OBSTACLE, edgecolor="#777777", lw=0.5
+            )
+        )
+
+
+def field_axes(ax: Axes, half: float) -> None:
+    """Equal-aspect axes showing the field with a 5 % margin, in m."""
+    ax.set_xlim(-1.05 * half, 1.05 * half)
+    ax.set_ylim(-1.05 * half, 1.05 * half)
+    ax.set_aspect("equal")
+    ax.set_xlabel(style.POSITION_X)
+    ax.set_ylabel(style.POSITION_Y)
 
 
 def band(ax: Axes, x, mean, std, colour: str, ls: str, label: str, clip=None) -> None:

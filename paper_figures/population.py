@@ -4,7 +4,8 @@ fixed evaluation goals), with the turn phases of :mod:`paper_figures.geometry` a
 one-episode rule of :func:`paper_figures.rules.rule_4`.
 
 A rollout file is found through the run's own job folder names, so only files of runs in the
-store are used, and only if every seed it holds is a seed of that run.
+store are used, and only if every seed it holds is a seed of that run (:func:`run_rollout`,
+also used for the terminal-position maps of :mod:`paper_figures.terminal`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from paper_figures import metrics
 from paper_figures.files import ROLLOUT_KINDS, ResultsError, read_rollout
@@ -62,14 +64,16 @@ class Population:
         )
 
 
-def population(results: Results, ref: RunRef) -> Population | str:
-    """Claim 4's population numbers of the run, or why they cannot be computed."""
-    path = rollout_file(results, ref, "steps")
+def run_rollout(results: Results, ref: RunRef, kind: str) -> tuple[pd.DataFrame, str] | str:
+    """The rows of the run's rollout file of ``kind`` for its non-diverged seeds and the
+    file's path in the store, or why there are none: no file, unreadable, a seed the run
+    lacks, or no non-diverged seed."""
+    path = rollout_file(results, ref, kind)
     if isinstance(path, str):
         return path
     source = path.relative_to(results.root).as_posix()
     try:
-        df = read_rollout(path, "steps")
+        df = read_rollout(path, kind)
     except ResultsError as err:
         return f"{source} unreadable ({err})"
     seeds = metrics.run_rows(ref.view.seeds, ref.env, ref.label)
@@ -80,6 +84,15 @@ def population(results: Results, ref: RunRef) -> Population | str:
     df = df[df["seed"].astype(int).isin(alive)]
     if df.empty:
         return f"{source} holds no episode of a non-diverged seed"
+    return df, source
+
+
+def population(results: Results, ref: RunRef) -> Population | str:
+    """Claim 4's population numbers of the run, or why they cannot be computed."""
+    found = run_rollout(results, ref, "steps")
+    if isinstance(found, str):
+        return found
+    df, source = found
     counts = [0] * len(PHASE_BINS)
     passing = successes = 0
     episodes = 0

@@ -86,6 +86,21 @@ TURN = OKABE_ITO["orange"]
 GOAL = OKABE_ITO["vermillion"]
 OBSTACLE = "#BBBBBB"
 
+# How an evaluation episode ended (terminal-position maps): colour and marker, so the outcomes
+# differ in shape as well as colour.
+OUTCOME_COLOURS: dict[str, str] = {
+    "success": OKABE_ITO["bluish_green"],
+    "crash": OKABE_ITO["vermillion"],
+    "timeout": OKABE_ITO["blue"],
+}
+OUTCOME_MARKERS: dict[str, str] = {"success": "o", "crash": "X", "timeout": "s"}
+OUTCOME_LOOKS: dict[str, str] = {
+    "success": "green circles",
+    "crash": "vermillion crosses",
+    "timeout": "blue squares",
+}
+"""How each outcome looks, in words (captions)."""
+
 # Multi-UAV episodes: one colour per UAV, in the order of the env's render palette (red, blue,
 # green, orange, purple, teal, ...) taken from Okabe-Ito; target areas in a light tint of it.
 UAV_COLOURS: tuple[str, ...] = (
@@ -142,6 +157,8 @@ TEAM_SUCCESS = "team success rate"
 COLLISION_RATE = "collision rate"
 POSITION_X = "x (m)"
 POSITION_Y = "y (m)"
+RELABEL_COVERAGE = "relabel coverage"
+GREEDY_VALUE = "greedy value"
 
 PALETTE: tuple[str, ...] = (
     OKABE_ITO["blue"],

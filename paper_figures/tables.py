@@ -7,7 +7,9 @@ tables``):
   has finished jobs (see :func:`paper_figures.ablations.missing`);
 - ``why.md``: :mod:`paper_figures.why` (why each claim does or does not reproduce);
 - ``multi_agent.{md,csv}``: :mod:`paper_figures.multi_uav_table`, only if experiment
-  ``multi_agent`` has finished jobs (see :func:`paper_figures.views.multi_agent_missing`).
+  ``multi_agent`` has finished jobs (see :func:`paper_figures.views.multi_agent_missing`);
+- ``diagnosis.{md,csv}``: :mod:`paper_figures.diagnosis_table`, only if ``diagnostics/``
+  holds a diagnosed run (``python -m benchmark diagnose``).
 
 Deterministic: rows are sorted, floats are written with fixed decimals (``-0`` as ``0``),
 bootstraps use ``np.random.default_rng(0)`` afresh for every interval
@@ -21,6 +23,7 @@ from pathlib import Path
 
 from paper_figures.ablations import ablation_rows, holds_under, write_ablations
 from paper_figures.claims import claims, write_claims
+from paper_figures.diagnosis_table import write_diagnosis
 from paper_figures.load import Results
 from paper_figures.multi_uav_table import write_multi_agent
 from paper_figures.summary_table import write_summary
@@ -38,4 +41,5 @@ def write_tables(results: Results, out_dir: Path | None = None) -> list[Path]:
         + write_ablations(results, out_dir, ablations)
         + write_why(results, out_dir, rows, ablations)
         + write_multi_agent(results, out_dir)
+        + write_diagnosis(results, out_dir)
     )

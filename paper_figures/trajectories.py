@@ -17,13 +17,13 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
-from matplotlib.patches import Arc, Circle, Rectangle
+from matplotlib.patches import Arc, Circle
 
 from paper_figures import style
 from paper_figures.formatting import env_name
 from paper_figures.geometry import TURN_DEG, heading_change, phase_span, turn_phases, turning
 from paper_figures.load import Results
-from paper_figures.plotting import Skip, require_run, styled
+from paper_figures.plotting import Skip, draw_field, field_axes, require_run, styled
 
 
 def draw_trajectory(ax: Axes, doc: dict[str, Any]) -> None:
@@ -33,18 +33,8 @@ def draw_trajectory(ax: Axes, doc: dict[str, Any]) -> None:
     xs = np.array([float(s["x"]) for s in steps])
     ys = np.array([float(s["y"]) for s in steps])
     heads = np.array([float(s["heading"]) for s in steps])
-    ax.add_patch(
-        Rectangle((-half, -half), 2 * half, 2 * half, fill=False, edgecolor="black", lw=0.8)
-    )
     obstacles = doc.get("obstacles") or {}
-    for cx, cy, r in obstacles.get("circles", []):
-        ax.add_patch(Circle((cx, cy), r, facecolor=style.OBSTACLE, edgecolor="#777777", lw=0.5))
-    for x0, y0, x1, y1 in obstacles.get("rects", []):
-        ax.add_patch(
-            Rectangle(
-                (x0, y0), x1 - x0, y1 - y0, facecolor=style.OBSTACLE, edgecolor="#777777", lw=0.5
-            )
-        )
+    draw_field(ax, half, obstacles.get("circles", []), obstacles.get("rects", []))
     gx, gy = (float(v) for v in doc["goal"])
     ax.add_patch(
         Circle(
@@ -135,11 +125,7 @@ def draw_trajectory(ax: Axes, doc: dict[str, Any]) -> None:
             zorder=8,
             bbox={"facecolor": "white", "edgecolor": "#CCCCCC", "linewidth": 0.5, "alpha": 0.9},
         )
-    ax.set_xlim(-1.05 * half, 1.05 * half)
-    ax.set_ylim(-1.05 * half, 1.05 * half)
-    ax.set_aspect("equal")
-    ax.set_xlabel(style.POSITION_X)
-    ax.set_ylabel(style.POSITION_Y)
+    field_axes(ax, half)
     handles = [
         Line2D([], [], color=style.TRAJECTORY, lw=1.0, label="trajectory"),
         Line2D(

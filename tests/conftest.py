@@ -209,3 +209,19 @@ def rollout(
         yield action, obs, reward, terminated, truncated, info
         if terminated or truncated:
             env.reset()
+
+
+# ---------------------------------------------------------------------------------- figures
+@pytest.fixture
+def drawn(monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
+    """The matplotlib figures that paper_figures' functions draw, by name (saving skipped)."""
+    from paper_figures import style
+
+    found: dict[str, Any] = {}
+
+    def keep(fig: Any, out_dir: Any, name: str, formats: Any = ("png", "pdf")) -> list:
+        found[name] = fig
+        return []
+
+    monkeypatch.setattr(style, "save", keep)
+    return found

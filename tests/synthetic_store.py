@@ -3,8 +3,10 @@
 The layout is the one ``benchmark`` writes (docs/results.md): ``runs/<experiment>/<env>/
 <label>/<hash>/{config.json, manifest.json, train.csv, eval.csv, timing.csv, DONE}``, a
 run's ``runs/<experiment>/<env>/<label>/style.json``, ``reference/references.csv``,
-``trajectories/<name>.json`` and the rollout files of ``benchmark rollouts``
-(``rollouts/<experiment>/<env-slug>/<label-slug>.steps.csv.gz`` and ``.episodes.csv``).
+``trajectories/<name>.json``, the rollout files of ``benchmark rollouts``
+(``rollouts/<experiment>/<env-slug>/<label-slug>.steps.csv.gz`` and ``.episodes.csv``, the
+env's ``layout.json``) and the diagnoses of ``benchmark diagnose``
+(``diagnostics/<env-slug>/<label-slug>/``).
 Nothing here is used by the figure or table commands: they only ever read what a results root
 holds.
 """
@@ -435,6 +437,84 @@ def write_episodes(
     path = _rollout_path(root, experiment, env, label, ".episodes.csv")
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def write_rollout_layout(
+    root: Path,
+    experiment: str,
+    env: str,
+    *,
+    half: float = 100.0,
+    circles: Sequence[Sequence[float]] = (),
+    rects: Sequence[Sequence[float]] = (),
+    redrawn: bool = False,
+) -> Path:
+    """``rollouts/<experiment>/<env-slug>/layout.json`` as ``benchmark rollouts`` writes it."""
+    doc = {
+        "env": env,
+        "field_half_size": half,
+        "circles": [list(c) for c in circles],
+        "rects": [list(r) for r in rects],
+        "redrawn_per_episode": redrawn,
+    }
+    path = root / "rollouts" / experiment / env_slug(env) / "layout.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=1) + "\n")
+    return path
+
+
+Counts = Sequence[tuple[int, float, float, int]]
+"""Rows ``(block, cx, cy, count)`` of a diagnosis' visits.csv / goals.csv."""
+
+
+def write_diagnosis(
+    root: Path,
+    env: str,
+    label: str,
+    *,
+    visits: Counts,
+    goals: Counts,
+    values: Sequence[tuple[int, float, float, float, float]] = (),
+    half: float = 100.0,
+    cell: float = 25.0,
+    block: int = 10,
+    episodes: int = 30,
+    seeds: Sequence[int] = (0, 1),
+    circles: Sequence[Sequence[float]] = (),
+    rects: Sequence[Sequence[float]] = (),
+    env_options: dict[str, Any] | None = None,
+) -> Path:
+    """``diagnostics/<env-slug>/<label-slug>/`` as ``benchmark diagnose`` writes it: visits.csv
+    and goals.csv from ``(block, cx, cy, count)`` rows (``block``: the block's first episode),
+    values.csv from ``(episode, v_mean, v_min, v_max, crash_share)`` rows, layout.json with the
+    field, obstacles, cell, block and the run's settings (env_options, loop.episodes, seeds)."""
+    folder = root / "diagnostics" / env_slug(env) / slug(label)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, rows in (("visits.csv", visits), ("goals.csv", goals)):
+        lines = ["block,cx,cy,count"] + [f"{b},{cx!r},{cy!r},{n}" for b, cx, cy, n in rows]
+        (folder / name).write_text("\n".join(lines) + "\n")
+    lines = ["episode,v_mean,v_min,v_max,crash_share"]
+    lines += [",".join([str(row[0]), *(repr(float(v)) for v in row[1:])]) for row in values]
+    (folder / "values.csv").write_text("\n".join(lines) + "\n")
+    options = dict(env_options or {})
+    settings = {
+        "algo": "pdqn",
+        "env_options": options,
+        "loop": {"env_options": options, "episodes": episodes},
+        "seeds": list(seeds),
+    }
+    layout = {
+        "env": env,
+        "label": label,
+        "field_half_size": half,
+        "cell": cell,
+        "block": block,
+        "circles": [list(c) for c in circles],
+        "rects": [list(r) for r in rects],
+        "settings": settings,
+    }
+    (folder / "layout.json").write_text(json.dumps(layout, indent=1) + "\n")
+    return folder
 
 
 def step_return(step: int) -> Curve:

@@ -1,11 +1,13 @@
 """The evaluation-episode logs of ``python -m benchmark rollouts`` (benchmark.episode_logs):
-their outcomes are the run's final evaluation, every episode is complete, files are
-deterministic."""
+their outcomes are the run's final evaluation, every episode is complete, the env's layout.json
+is written beside them, files are deterministic (the obstacle envs' layouts:
+tests/test_diagnosis_figures.py)."""
 
 from __future__ import annotations
 
 import gzip
 import io
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -34,6 +36,8 @@ def test_logs_agree_with_the_final_evaluation(store: Path) -> None:
     assert folder / "HER-PDQN.steps.csv.gz" in written
     assert folder / "P-DQN.episodes.csv" in written  # only HER-PDQN gets a per-step log
     assert not (folder / "P-DQN.steps.csv.gz").exists()
+    layout = json.loads((folder / "layout.json").read_text())  # the open field: no obstacles
+    assert folder / "layout.json" in written and layout["circles"] == layout["rects"] == []
     episodes = pd.read_csv(folder / "HER-PDQN.episodes.csv")
     (job,) = (store / "runs" / "fig3" / "UAVNav-v0" / "HER-PDQN").iterdir()
     ev = pd.read_csv(job / "eval.csv")

@@ -56,7 +56,8 @@ def built(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, figures
 def test_every_figure_is_written_as_png_and_pdf_of_the_expected_size(built) -> None:
     _, out, log = built
     assert sorted(f["name"] for f in log.made) == sorted(EXPECTED)
-    assert log.skipped == []
+    # no diagnostics/ folder and no obstacle env's episode logs in the store
+    assert {s["name"] for s in log.skipped} == {"diagnosis", "terminal"}
     for name, (width, height) in EXPECTED.items():
         png, pdf = out / f"{name}.png", out / f"{name}.pdf"
         assert png.stat().st_size > 1000 and pdf.stat().st_size > 1000, name
@@ -115,7 +116,14 @@ def test_cli_on_an_including_experiment_skips_what_is_missing(tmp_path: Path, ca
     assert "skipped fig4: experiment 'fig4' has no finished jobs" in printed
     assert "skipped fig5: trajectories/fig5.json is absent" in printed
     doc = json.loads((out / "figures.json").read_text())
-    assert {s["name"] for s in doc["skipped"]} == {"fig4", "fig5", "her_readings", "ablations"}
+    assert {s["name"] for s in doc["skipped"]} == {
+        "fig4",
+        "fig5",
+        "her_readings",
+        "ablations",
+        "diagnosis",
+        "terminal",
+    }
     assert not (out / "fig4.png").exists() and not (out / "fig5.png").exists()
     assert sorted(f["name"] for f in doc["figures"]) == ["aggregate_quick", "curves_quick", "fig3"]
     captions = {f["name"]: f["caption"] for f in doc["figures"]}
@@ -251,6 +259,8 @@ def test_multi_agent_figures_are_written_as_png_and_pdf_of_the_expected_size(
         "her_readings",
         "ablations",
         "aggregate_multi_agent",
+        "diagnosis",
+        "terminal",
     ]
     assert skipped["ablations"] == "experiment 'ablations' has no finished jobs"
     assert "no scripted or random reference" in skipped["aggregate_multi_agent"]

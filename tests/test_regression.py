@@ -15,10 +15,10 @@ import pytest
 
 from benchmark import experiments
 from benchmark.regression import (
-    MARGIN,
     MARKER,
     THRESHOLDS,
     Z_90,
+    Z_FALSE_ALARM,
     Threshold,
     calibrate,
     check,
@@ -161,14 +161,15 @@ def _calibration_group(root: Path, label: str, first_seed: int, finals: list[flo
 
 
 def test_calibrate_states_how_fine_the_guard_is(tmp_path: Path) -> None:
-    """min_success from the lowest group, and the drops it detects from the groups' mean and
-    spread (recomputed here from the definitions in docs/ci.md)."""
+    """min_success from the groups' mean and spread (never above the lowest group), and the
+    drops it detects (recomputed here from the definitions in docs/ci.md)."""
     groups = {0: [0.8, 0.6, 0.7], 3: [0.5, 0.6, 0.4], 6: [0.9, 0.7, 0.8], 9: [0.7, 0.7, 0.7]}
     for first, finals in groups.items():
         _calibration_group(tmp_path, "HER-PDQN", first, finals)
     row = calibrate(tmp_path).iloc[0]
     means = np.array([np.mean(f) for f in groups.values()])
-    expected_min = np.floor((means.min() - MARGIN) * 100) / 100
+    limit = min(means.mean() - Z_FALSE_ALARM * means.std(ddof=1), means.min())
+    expected_min = np.floor(limit * 100) / 100
     assert (row["groups"], row["seeds_per_group"]) == (4, 3)
     assert row["min_success"] == pytest.approx(expected_min)
     assert row["drop_50"] == pytest.approx(means.mean() - expected_min, abs=1e-3)
@@ -178,7 +179,19 @@ def test_calibrate_states_how_fine_the_guard_is(tmp_path: Path) -> None:
 
 
 def test_calibrate_gives_no_drop_for_a_run_that_should_fail(tmp_path: Path) -> None:
-    for first in (0, 2):
-        _calibration_group(tmp_path, "P-DQN", first, [0.0, 0.02])
+    for first, finals in ((0, [0.0, 0.0]), (2, [0.0, 0.04])):
+        _calibration_group(tmp_path, "P-DQN", first, finals)
     row = calibrate(tmp_path).iloc[0]
     assert row["min_success"] == 0.0 and np.isnan(row["drop_50"]) and np.isnan(row["drop_90"])
+
+
+def test_calibrate_never_puts_a_limit_inside_the_calibration_groups(tmp_path: Path) -> None:
+    """One outlying group below mean - 2.33 sd: min_success is that group's mean, so no
+    calibration group would fail; max_success likewise never below the highest group."""
+    for first in range(10):
+        _calibration_group(tmp_path, "HER-PDQN", 2 * first, [0.5, 0.5] if first == 3 else [0.8] * 2)
+    row = calibrate(tmp_path).iloc[0]
+    assert row["lowest"] == 0.5 and row["min_success"] == 0.5
+    assert row["max_success"] == pytest.approx(
+        np.ceil((0.77 + Z_FALSE_ALARM * row["group_sd"]) * 100) / 100
+    )

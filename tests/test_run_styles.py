@@ -5,9 +5,7 @@ warning when two runs of one figure are drawn alike (paper_figures.run_styles)."
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-import pytest
 from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
 from synthetic_store import (
@@ -37,19 +35,6 @@ OUTSIDE = {  # label order: built-in algorithms first, then the others in natura
 
 def hex_(colour: str) -> str:
     return to_hex(colour).lower()
-
-
-@pytest.fixture
-def drawn(monkeypatch: pytest.MonkeyPatch) -> dict[str, Figure]:
-    """The figures the figure functions draw, by name (saving them is skipped)."""
-    found: dict[str, Figure] = {}
-
-    def keep(fig: Figure, out_dir: Path, name: str, formats=("png", "pdf")) -> list[Path]:
-        found[name] = fig
-        return []
-
-    monkeypatch.setattr(style, "save", keep)
-    return found
 
 
 def lines(fig: Figure, axes: int | None = None) -> dict[str, tuple[str, str]]:

@@ -74,33 +74,45 @@ class Pool:
     def episodes(self, seeds: int) -> list[EpisodeBatch]:
         """The pool's batches restricted to the first ``seeds`` members."""
         return [
-            EpisodeBatch._make(np.ascontiguousarray(f[:seeds]) for f in batch)
+            EpisodeBatch._make(
+                None if f is None else np.ascontiguousarray(f[:seeds]) for f in batch
+            )
             for batch in self.batches
         ]
 
-    def warm_buffer(self, seeds: int, m: int) -> tuple[PopulationReplay, list[Any]]:
-        """A new, full buffer (HER future:m) and its members' replay generators. Filled by
-        one store call of enough episodes (the pool repeated) to overwrite every row."""
+    def warm_buffer(self, seeds: int, m: int, mode: str) -> tuple[PopulationReplay, list[Any]]:
+        """A new, full buffer (HER future:m at ``mode`` time) and its members' replay
+        generators. Filled by one store call of enough episodes (the pool repeated) to
+        overwrite every row."""
         buf = PopulationReplay(
             seeds,
             CAPACITY,
             self.obs_dim,
             self.goal_dim,
             self.param_dim,
-            HERConfig("future", m),
+            HERConfig("future", m, mode),
             self.compute_reward,
             self.compute_terminated,
         )
         rngs = seeding.numpy_rngs(range(seeds), seeding.REPLAY)
-        count = -(-CAPACITY // (HORIZON * (1 + m)))
+        count = -(-CAPACITY // rows_per_episode(m, mode))
         pool = self.episodes(seeds)
         chosen = [pool[i % len(pool)] for i in range(count)]
         # Every field's episode axis is axis 1 ([S, E, ...]).
         buf.store(
-            EpisodeBatch._make(np.concatenate(f, axis=1) for f in zip(*chosen, strict=True)), rngs
+            EpisodeBatch._make(
+                None if f[0] is None else np.concatenate(f, axis=1)
+                for f in zip(*chosen, strict=True)
+            ),
+            rngs,
         )
         assert (buf.sizes == CAPACITY).all()
         return buf, rngs
+
+
+def rows_per_episode(m: int, mode: str) -> int:
+    """Rows one stored episode writes: with its m relabelled copies at store time."""
+    return HORIZON * (1 + m) if mode == "store" else HORIZON
 
 
 @pytest.fixture(scope="module")
@@ -115,11 +127,14 @@ def pool() -> Iterator[Pool]:
         torch.set_num_threads(threads)
 
 
-@pytest.mark.parametrize(("seeds", "m"), [(1, 4), (10, 4), (10, 32)])
-def test_store_episode(benchmark: Any, pool: Pool, seeds: int, m: int) -> None:
+@pytest.mark.parametrize(
+    ("seeds", "m", "mode"),
+    [(1, 4, "sample"), (10, 4, "sample"), (1, 4, "store"), (10, 4, "store"), (10, 32, "store")],
+)
+def test_store_episode(benchmark: Any, pool: Pool, seeds: int, m: int, mode: str) -> None:
     benchmark.group = "replay-store"
-    buf, rngs = pool.warm_buffer(seeds, m)
-    rows = HORIZON * (1 + m)  # per member and call
+    buf, rngs = pool.warm_buffer(seeds, m, mode)
+    rows = rows_per_episode(m, mode)  # per member and call
     start = CAPACITY - rows // 2
     buf.written[:] = start  # the first timed call wraps around the end of every ring
     cycle = itertools.cycle(pool.episodes(seeds))
@@ -133,14 +148,19 @@ def test_store_episode(benchmark: Any, pool: Pool, seeds: int, m: int) -> None:
         buf.store(batch, rngs)
         calls += 1
 
-    benchmark.extra_info.update(seeds=seeds, her_m=m, transitions_per_call=seeds * rows)
+    benchmark.extra_info.update(
+        seeds=seeds, her_m=m, her_mode=mode, transitions_per_call=seeds * rows
+    )
     benchmark.pedantic(store, setup=setup, rounds=20, iterations=1, warmup_rounds=1)
     assert calls >= 1
     assert (buf.ptrs == (start + calls * rows) % CAPACITY).all()
     assert (buf.sizes == CAPACITY).all()
+    last = (buf.ptrs[:, None] - rows + np.arange(rows)) % CAPACITY
+    if mode == "sample":  # real transitions only; relabelling happens in sample()
+        assert not np.take_along_axis(buf.relabelled, last, axis=1).any()
+        return
     # The last call's rows, per step: the real transition, then m relabelled copies whose
     # reward the env's compute_reward gave (checked on the stored goals).
-    last = (buf.ptrs[:, None] - rows + np.arange(rows)) % CAPACITY
     relabelled = np.take_along_axis(buf.relabelled, last, axis=1).reshape(seeds, HORIZON, 1 + m)
     assert not relabelled[..., 0].any() and relabelled[..., 1:].all()
     rel = relabelled.reshape(seeds, rows)
@@ -153,11 +173,14 @@ def test_store_episode(benchmark: Any, pool: Pool, seeds: int, m: int) -> None:
     np.testing.assert_array_equal(reward, pool.compute_reward(ag, dg, info))
 
 
-@pytest.mark.parametrize("seeds", [1, 10])
-def test_sample_batch(benchmark: Any, pool: Pool, seeds: int) -> None:
+@pytest.mark.parametrize(
+    ("seeds", "mode"), [(1, "sample"), (10, "sample"), (1, "store"), (10, "store")]
+)
+def test_sample_batch(benchmark: Any, pool: Pool, seeds: int, mode: str) -> None:
+    """A batch of BATCH per member: at sample time a share m/(m+1) is relabelled here."""
     benchmark.group = "replay-sample"
-    buf, rngs = pool.warm_buffer(seeds, 4)
-    benchmark.extra_info.update(seeds=seeds, samples_per_call=seeds * BATCH)
+    buf, rngs = pool.warm_buffer(seeds, 4, mode)
+    benchmark.extra_info.update(seeds=seeds, her_m=4, her_mode=mode, samples_per_call=seeds * BATCH)
     batch = benchmark.pedantic(
         buf.sample, args=(BATCH, rngs), rounds=20, iterations=10, warmup_rounds=1
     )
@@ -167,7 +190,8 @@ def test_sample_batch(benchmark: Any, pool: Pool, seeds: int) -> None:
     assert batch.desired_goal.shape == (seeds, BATCH, g)
     assert batch.x.shape == (seeds, BATCH, p)
     assert batch.k.shape == batch.reward.shape == batch.terminated.shape == (seeds, BATCH)
-    for field in batch:
+    assert batch.aux is None  # P-DQN stores no per-step extras
+    for field in batch[:-1]:
         assert np.isfinite(field).all()
     assert np.isin(batch.terminated, (0.0, 1.0)).all()
     assert (np.abs(batch.x) <= 1.0).all()

@@ -21,8 +21,10 @@ EXTRA        := her_readings ablations sb3_crosscheck obstacles_long obstacles_v
 RESULTS      ?= results
 WORKERS      ?=
 RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS))
-# make reproduce / reproduce-paper refuse a dirty work tree (committed results come from one
-# clean commit); ALLOW_DIRTY=1 runs anyway and the report names the dirty jobs.
+# make reproduce / reproduce-paper / reproduce-extra refuse a dirty work tree (committed results
+# come from one clean commit; the outputs they rewrite themselves, results/,
+# paper_figures/output/ and README.md, do not count: benchmark.store.GENERATED_PATHS);
+# ALLOW_DIRTY=1 runs anyway and the report names the dirty jobs.
 CLEAN_FLAG   := $(if $(ALLOW_DIRTY),,--require-clean)
 FIGURES      ?= paper_figures/output
 

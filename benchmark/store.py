@@ -67,15 +67,23 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+GENERATED_PATHS = ("results", "paper_figures/output", "README.md")
+"""Tracked files that ``make reproduce`` itself rewrites (tables, figures, the report, the
+README's generated sections): changes there do not make the code dirty, so ``make reproduce``
+after ``make reproduce-paper`` in one clean checkout is still one clean commit."""
+
+
 def git_commit(cwd: Path | None = None) -> dict[str, Any]:
-    """The repository's commit and whether the work tree had changes (None outside git)."""
+    """The repository's commit and whether its code had uncommitted changes to tracked files
+    outside :data:`GENERATED_PATHS` (None outside git)."""
     cwd = cwd or Path(__file__).resolve().parent.parent
+    excluded = [f":(top,exclude){path}" for path in GENERATED_PATHS]
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, check=True
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ":/", *excluded],
             cwd=cwd,
             capture_output=True,
             text=True,

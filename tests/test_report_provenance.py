@@ -83,3 +83,32 @@ def test_runs_section_from_the_run_log(tmp_path: Path) -> None:
     assert update_readme(tmp_path, readme) == ["timing"]
     body = readme.read_text()
     assert "old" not in body and f"| run {row}" in body and "Test CPU, 2 CPUs" in body
+
+
+def test_generated_outputs_do_not_make_the_code_dirty(tmp_path: Path) -> None:
+    """In a throwaway repository: rewriting results/, paper_figures/output/ or README.md (what
+    make reproduce writes) keeps the tree clean; any other tracked change makes it dirty, in
+    whatever folder the check runs."""
+    import subprocess
+
+    from benchmark.store import GENERATED_PATHS, git_commit
+
+    def git(*args: str) -> None:
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    files = [*(f"{p}/x.md" if "." not in p else p for p in GENERATED_PATHS), "code/a.py"]
+    for name in files:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("v1\n")
+    git("init", "-q")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "init")
+    assert git_commit(tmp_path)["dirty"] is False
+    for name in files[:-1]:
+        (tmp_path / name).write_text("v2\n")
+    (tmp_path / "results" / "new.csv").write_text("untracked\n")
+    assert git_commit(tmp_path)["dirty"] is False
+    assert git_commit(tmp_path / "results")["dirty"] is False
+    (tmp_path / "code" / "a.py").write_text("v2\n")
+    assert git_commit(tmp_path)["dirty"] is True
+    assert git_commit(tmp_path / "results")["dirty"] is True

@@ -244,8 +244,11 @@ def test_sigkill_mid_job_then_resume_gives_identical_bytes(tmp_path: Path) -> No
     proc = _cli("run", str(exp_path), "--results", str(reference), "--workers", "1")
     assert proc.returncode == 0, proc.stderr
     killed = tmp_path / "killed"
+    # One worker, so the jobs train one after the other: with one worker per core (the
+    # default) the two equal jobs train at once and may both finish between two polls.
+    cmd = [sys.executable, "-m", "benchmark", "run", str(exp_path), "--results", str(killed)]
     runner = subprocess.Popen(
-        [sys.executable, "-m", "benchmark", "run", str(exp_path), "--results", str(killed)],
+        [*cmd, "--workers", "1"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,

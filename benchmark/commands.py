@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
+import subprocess
 import sys
 import time
 from datetime import UTC, datetime
@@ -13,12 +15,24 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from tqdm import tqdm
 
 import envs
 from algorithms import REGISTRY, resolve
+from benchmark import experiments, regression
+from benchmark.checker import check_algorithm
 from benchmark.config import algo_config, parse_overrides
+from benchmark.diagnostics import diagnose, write_diagnosis
+from benchmark.episode_logs import write_episode_logs
+from benchmark.executors import make_executor
 from benchmark.loop import LoopConfig, train
+from benchmark.references import reference_table, write_references
+from benchmark.regression import calibrate
+from benchmark.rollouts import write_joint_trajectories, write_trajectories
 from benchmark.run_log import append_run_log
+from benchmark.runner import run_jobs
+from benchmark.store import ResultsStore, atomic_write, git_commit
+from benchmark.summary import final_success_table
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -47,8 +61,6 @@ def build_config(algo_cls: type, her: str | None, overrides: list[str]) -> objec
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     if args.env not in envs.ENV_IDS:
         raise ValueError(f"unknown env {args.env!r}; registered: {sorted(envs.ENV_IDS)}")
     torch.set_num_threads(args.threads)
@@ -107,14 +119,7 @@ def results_root(text: str) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from benchmark import experiments
-    from benchmark.executors import make_executor
-    from benchmark.runner import run_jobs
-    from benchmark.store import ResultsStore
-
     if args.require_clean:
-        from benchmark.store import git_commit
-
         state = git_commit()
         if state["dirty"] is not False:
             why = "not a git checkout" if state["dirty"] is None else "uncommitted changes"
@@ -155,7 +160,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def stale_folders(store: Any, exp: Any, prune: bool) -> None:
     """Warn about (or with ``prune`` remove) run folders the experiment no longer has."""
-    import shutil
 
     for folder in store.stale_runs(exp):
         if prune:
@@ -170,8 +174,6 @@ def stale_folders(store: Any, exp: Any, prune: bool) -> None:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from benchmark import experiments
-
     print("experiments (benchmark/experiments/):")
     for name in experiments.available():
         exp = experiments.load(name)
@@ -192,9 +194,6 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
-    from benchmark import experiments
-    from benchmark.store import ResultsStore
-
     store = ResultsStore(args.results)
     names = args.experiment or experiments.available()
     loaded = []
@@ -232,9 +231,6 @@ def cmd_status(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from benchmark.store import ResultsStore
-    from benchmark.summary import final_success_table
-
     table = final_success_table(args.results)
     if table.empty:
         print(f"no finished jobs under {args.results}/runs")
@@ -249,10 +245,6 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_rollouts(args: argparse.Namespace) -> int:
-    from benchmark.episode_logs import write_episode_logs
-    from benchmark.references import write_references
-    from benchmark.rollouts import write_joint_trajectories, write_trajectories
-
     root = Path(args.results)
     started, start = datetime.now(UTC).isoformat(timespec="seconds"), time.perf_counter()
     print(f"wrote {write_references(root, args.eval_goals)}")
@@ -264,10 +256,6 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
 
 
 def cmd_diagnose(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from benchmark.diagnostics import diagnose, write_diagnosis
-
     if args.env not in envs.ENV_IDS:
         raise ValueError(f"unknown env {args.env!r}; registered: {sorted(envs.ENV_IDS)}")
     torch.set_num_threads(1)
@@ -299,7 +287,6 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``run``, then ``rollouts``, then ``python -m paper_figures all``: an experiment file's
     whole pipeline in one command (what ``make reproduce`` does for the shipped ones)."""
-    import subprocess
 
     code = cmd_run(args)
     if code != 0:
@@ -311,26 +298,17 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from benchmark.checker import check_algorithm
-
     report = check_algorithm(args.algo, parse_overrides(args.set), args.only or None)
     print(report.text())
     return 0 if report.passed else 1
 
 
 def cmd_references(args: argparse.Namespace) -> int:
-    from benchmark.references import reference_table
-
     print(reference_table(args.episodes, args.seed))
     return 0
 
 
 def cmd_regression(args: argparse.Namespace) -> int:
-    from benchmark import experiments, regression
-    from benchmark.executors import make_executor
-    from benchmark.runner import run_jobs
-    from benchmark.store import ResultsStore, atomic_write
-
     thresholds = regression.load_thresholds(args.thresholds)
     exp = experiments.load(args.experiment).shrunk(args.seeds, args.episodes)
     labels = {(env, run.label) for run in exp.runs for env in run.envs}
@@ -359,8 +337,6 @@ def cmd_regression(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from benchmark.regression import calibrate
-
     table = calibrate(args.results, args.experiment)
     print(table.to_string(index=False))
     return 0

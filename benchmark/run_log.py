@@ -4,10 +4,14 @@ report's Runs section and the README's timing section read it."""
 
 from __future__ import annotations
 
+import json
+import os
 import platform
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
+
+from benchmark.store import git_commit
 
 
 def cpu_model() -> str:
@@ -27,11 +31,6 @@ def append_run_log(
     """One JSON line per ``run`` or ``rollouts`` in ``<results>/run_log.jsonl``: what ran, how
     long, on what machine and from which commit; for ``run`` also how busy the workers were
     (the report's Runs section and the README's timing section read it)."""
-    import json
-    import os
-
-    from benchmark.store import git_commit
-
     entry: dict[str, Any] = {
         "command": command,
         "experiments": name,

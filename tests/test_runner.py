@@ -412,9 +412,10 @@ def test_jobs_run_dearest_first_and_the_run_is_logged(tmp_path: Path) -> None:
 def test_require_clean_refuses_a_dirty_tree(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], dirty
 ) -> None:
-    import benchmark.store
+    import benchmark.commands
 
-    monkeypatch.setattr(benchmark.store, "git_commit", lambda: {"commit": "abc", "dirty": dirty})
+    # patched where cmd_run looks it up
+    monkeypatch.setattr(benchmark.commands, "git_commit", lambda: {"commit": "abc", "dirty": dirty})
     code = main(["run", "tiny", "--results", str(tmp_path / "r"), "--require-clean"])
     err = capsys.readouterr().err
     assert code == 2 and "one clean commit" in err and "ALLOW_DIRTY=1" in err

@@ -4,7 +4,9 @@ One episode = 100 env steps for every member, storing it with HER future:4, and 
 of batch 128 (hidden 128-64): what a public HER-PDQN implementation spends about 150 ms of one
 core on (docs/architecture.md section 9). ``extra_info["seeds"]`` lets ``summarise.py``
 print the cost per seed and the ratio of a population of 10 to a population of 1, both from
-the same run.
+the same run. The episode is timed early in a run (after 2 episodes) and later (after 40),
+where Adam's moments of stalled weights have gone denormal and the flush of
+``algorithms.denormals`` matters.
 """
 
 from __future__ import annotations
@@ -19,13 +21,15 @@ from algorithms.base import OffPolicyConfig
 from algorithms.her import HERConfig
 from benchmark.loop import LoopConfig, Trainer
 
-WARMUP_EPISODES = 2
+WARMUP_EPISODES = {"early": 2, "late": 40}
+GROUPS = {"early": "train-episode HER-PDQN", "late": "train-episode HER-PDQN after 40 episodes"}
 
 
 @pytest.mark.parametrize("population", [1, 10])
-def test_training_episode_her_pdqn(benchmark: Any, population: int) -> None:
+@pytest.mark.parametrize("when", ["early", "late"])
+def test_training_episode_her_pdqn(benchmark: Any, population: int, when: str) -> None:
     torch.set_num_threads(1)
-    benchmark.group = "train-episode HER-PDQN"
+    benchmark.group = GROUPS[when]
     loop = LoopConfig(episodes=1, updates_per_episode=40, eval_goals=1)
     trainer = Trainer(
         "PAMDP/UAVNav-v0",
@@ -34,10 +38,11 @@ def test_training_episode_her_pdqn(benchmark: Any, population: int) -> None:
         list(range(population)),
         loop,
     )
-    for episode in range(WARMUP_EPISODES):
+    warmup = WARMUP_EPISODES[when]
+    for episode in range(warmup):
         trainer.train_episode(episode)
     benchmark.extra_info["seeds"] = population
-    counter = iter(range(WARMUP_EPISODES, 10**6))
+    counter = iter(range(warmup, 10**6))
     metrics = benchmark.pedantic(
         lambda: trainer.train_episode(next(counter)), rounds=5, iterations=1, warmup_rounds=0
     )

@@ -99,8 +99,17 @@ def test_gradient_steps_run_flushed_and_nothing_else_does() -> None:
         seen.append(flushes_denormals())
         return step(batch)
 
+    acting: list[bool] = []
+    greedy = agent.greedy
+
+    def recording_greedy(obs, goal):  # type: ignore[no-untyped-def]
+        acting.append(flushes_denormals())
+        return greedy(obs, goal)
+
     agent.train_step = recording_step  # type: ignore[method-assign]
+    agent.greedy = recording_greedy  # type: ignore[method-assign]
     trainer.train_episode(0)
     assert seen == [True, True]
+    assert acting and not any(acting)  # acting and evaluation run in the caller's mode
     assert not flushes_denormals()
     trainer.close()

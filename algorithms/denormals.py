@@ -1,11 +1,11 @@
 """Gradient steps run with denormal floats flushed to zero (docs/architecture.md section 9).
 
 Some 20 episodes into a run of the paper's schedule, Adam's first moment of every weight whose
-gradient has stopped (the weights into and out of a dead ReLU unit: 43% of the critic's
-entries after 25 episodes on UAVNav-v0, ``tests/benchmarks/kernels_alone.py``) decays into the denormal range, below 1.2e-38, where
-``lerp_``, ``sqrt`` and ``addcdiv_`` run some 50x slower than on normal floats; at 0.9 per step
-a moment of a few units in the last place rounds back to itself, so it never reaches zero and
-the slowdown lasts the whole run. :meth:`OffPolicyAgent.update
+gradient has stopped (the weights into and out of a dead ReLU unit: 43% of the critic's entries
+after 25 episodes on UAVNav-v0, ``tests/benchmarks/kernels_alone.py``) decays into the denormal
+range, below 1.2e-38, where ``lerp_``, ``sqrt`` and ``addcdiv_`` run some 50x slower than on
+normal floats; at 0.9 per step a moment of a few units in the last place rounds back to itself,
+so it never reaches zero and the slowdown lasts the whole run. :meth:`OffPolicyAgent.update
 <algorithms.off_policy.OffPolicyAgent.update>` therefore runs inside :func:`denormals_flushed`.
 
 A denormal moment moves its weight by less than 1e-30 times the learning rate, far below the

@@ -7,6 +7,15 @@ is ``torch.optim.Adam(foreach=True)``'s, operation for operation (moments by ``l
 ``mul_`` / ``addcmul_``, the bias corrections as Python floats, the update by one
 ``addcdiv_``), so numbers are bitwise those of ``torch.optim.Adam``: every operation is
 elementwise, and members (the leading dimension of every parameter) never mix.
+
+**Zeros before the square root.** This build's vectorised ``torch.sqrt`` is some 15x slower on
+exact zeros than on other floats, and a network has many zero second moments (weights whose
+gradient is always zero, and, with denormals flushed (:mod:`algorithms.denormals`), every moment
+that decays below the smallest normal float). A moment below that float gets the denominator
+``sqrt(v) / sqrt(bias_correction2) + eps == eps`` exactly, whatever its value, as long as
+``eps`` absorbs ``sqrt(tiny) / sqrt(1 - beta2)``; so when it does (``eps = 1e-8``: 3.4e-18
+against half an ulp of eps, 4.4e-16), the moments are raised to that float before the root,
+which changes no number and takes the slow path away (docs/architecture.md section 9).
 """
 
 from __future__ import annotations
@@ -17,6 +26,22 @@ from typing import Any
 
 import torch
 from torch import nn
+
+SMALLEST_NORMAL = float(torch.finfo(torch.float32).tiny)
+
+
+def sqrt_floor(eps: float, beta2: float) -> float | None:
+    """The floor that second moments may be raised to before the square root without changing
+    any denominator (:data:`SMALLEST_NORMAL`), or None if ``eps`` would not absorb it (then
+    the moments go to the root as they are). Decided with a 100x margin: the bias-corrected
+    root of the floor must stay below 1/200 of an ulp of ``eps``, at the first step, where
+    ``bias_correction2 = 1 - beta2`` is smallest."""
+    if not 0.0 <= beta2 < 1.0 or not eps > 0.0:
+        return None
+    eps32 = torch.tensor(eps, dtype=torch.float32)
+    ulp = float(torch.nextafter(eps32, torch.tensor(math.inf)) - eps32)
+    largest = math.sqrt(SMALLEST_NORMAL) / math.sqrt(1.0 - beta2)
+    return SMALLEST_NORMAL if largest < ulp / 200 else None
 
 
 def flatten_(module: nn.Module) -> torch.Tensor:
@@ -62,6 +87,7 @@ class PopulationAdam:
         self.exp_avg = torch.zeros_like(flat)
         self.exp_avg_sq = torch.zeros_like(flat)
         self._denom = torch.zeros_like(flat)
+        self._sqrt_floor = sqrt_floor(self.eps, betas[1])
         self.grad_views: list[torch.Tensor] = []
         offset = 0
         for p in self.params:
@@ -83,7 +109,10 @@ class PopulationAdam:
         bias_correction1 = 1 - beta1**step
         bias_correction2 = 1 - beta2**step
         step_size = (self.lr / bias_correction1) * -1
-        torch.sqrt(self.exp_avg_sq, out=self._denom)
+        if self._sqrt_floor is None:
+            torch.sqrt(self.exp_avg_sq, out=self._denom)
+        else:  # no zero reaches the root; the same denominators (module docstring)
+            torch.clamp_min(self.exp_avg_sq, self._sqrt_floor, out=self._denom).sqrt_()
         self._denom.div_(bias_correction2**0.5)
         self._denom.add_(self.eps)
         with torch.no_grad():

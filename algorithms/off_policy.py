@@ -290,25 +290,38 @@ class OffPolicyAgent:
 
     def sample(self) -> TrainBatch:
         """A minibatch of ``batch_size`` transitions per member from the replay buffer."""
-        b = self.replay.sample(self.cfg.batch_size, self._replay_rngs)
-        return TrainBatch(
-            obs=self._tensor(b.observation),
-            goal=self._tensor(self.inputs.goal(b.desired_goal)),
-            k=self._tensor(b.k),
-            x=self._tensor(b.x),
-            reward=self._tensor(b.reward),
-            next_obs=self._tensor(b.next_observation),
-            terminated=self._tensor(b.terminated),
-            aux=None if b.aux is None else self._tensor(b.aux),
-        )
+        return self.sample_steps(1)[0]
+
+    def sample_steps(self, steps: int) -> list[TrainBatch]:
+        """The minibatches of ``steps`` gradient steps, drawn at once
+        (:meth:`PopulationReplay.sample_steps`: bitwise ``steps`` calls of :meth:`sample`, as
+        nothing the steps do touches the buffer or its generators), converted to tensors once
+        and handed out as views."""
+        b = self.replay.sample_steps(steps, self.cfg.batch_size, self._replay_rngs)
+        fields = {
+            "obs": self._tensor(b.observation),
+            "goal": self._tensor(self.inputs.goal(b.desired_goal)),
+            "k": self._tensor(b.k),
+            "x": self._tensor(b.x),
+            "reward": self._tensor(b.reward),
+            "next_obs": self._tensor(b.next_observation),
+            "terminated": self._tensor(b.terminated),
+            "aux": None if b.aux is None else self._tensor(b.aux),
+        }
+        return [
+            TrainBatch(
+                **{key: None if value is None else value[u] for key, value in fields.items()}
+            )
+            for u in range(steps)
+        ]
 
     def update(self, n: int) -> dict[str, np.ndarray]:
         """``n`` gradient steps, with denormal floats flushed to zero (:mod:`algorithms.denormals`:
         faster, and the same numbers)."""
         totals: dict[str, torch.Tensor] = {}
         with denormals_flushed():
-            for _ in range(n):
-                metrics = self.train_step(self.sample())
+            for batch in self.sample_steps(n) if n > 0 else []:
+                metrics = self.train_step(batch)
                 for key, value in metrics.items():
                     totals[key] = totals.get(key, 0.0) + value.detach()
         out = {

@@ -255,6 +255,20 @@ class PopulationReplay:
         """``batch_size`` rows per member, uniform with replacement over the member's stored
         rows, drawn from ``rngs[s]``; with HER at sample time, each relabelled with
         probability ``m / (m + 1)`` (the goal drawn from the same generator)."""
+        return TransitionBatch(
+            *(None if a is None else a[0] for a in self.sample_steps(1, batch_size, rngs))
+        )
+
+    def sample_steps(
+        self, steps: int, batch_size: int, rngs: Sequence[np.random.Generator]
+    ) -> TransitionBatch:
+        """The batches of ``steps`` consecutive :meth:`sample` calls at once, every field with a
+        leading ``[steps]`` dimension (``[steps, S, N, ...]``), bitwise what those calls give:
+        member ``s`` makes the same draws from ``rngs[s]`` in the same order (per step: its
+        rows, then with HER at sample time the relabel coins and the goals). Only the draws
+        are per member and step; the gathers, the relabelling and the goals' rewards run once
+        over all of them (docs/architecture.md section 9)."""
+        count = check_positive_int("steps", steps)
         n = check_positive_int("batch_size", batch_size)
         check_rngs(rngs, self.num_members)
         empty = np.flatnonzero(self.sizes < 1)
@@ -263,17 +277,36 @@ class PopulationReplay:
                 f"cannot sample: member(s) {empty.tolist()} have no transitions stored yet "
                 "(store episodes first)"
             )
-        idx = np.stack(
-            [
-                rng.integers(0, int(size), size=n, dtype=np.int64)
-                for rng, size in zip(rngs, self.sizes, strict=True)
-            ]
-        )
-        flat = (idx + self.capacity * np.arange(self.num_members)[:, None]).ravel()
+        s_count, cap = self.num_members, self.capacity
+        idx = np.empty((count, s_count, n), dtype=np.int64)
+        chosen = np.zeros((count, s_count, n), dtype=bool)
+        goal_t = np.zeros((count, s_count, n), dtype=np.int64)
+        relabel = self.relabel_on_sample
+        if relabel:
+            # The earliest state whose row is still stored: row of state t' is start + t' - 1.
+            oldest = self.written - self.sizes
+        for s, (rng, size) in enumerate(zip(rngs, self.sizes, strict=True)):
+            for u in range(count):
+                rows = rng.integers(0, int(size), size=n, dtype=np.int64)
+                idx[u, s] = rows
+                if relabel:
+                    start = self.episode_start[s, rows]
+                    first = np.maximum(1, oldest[s] - start + 1)
+                    chosen[u, s] = rng.random(n) < self.her.relabel_fraction
+                    goal_t[u, s] = goal_steps(
+                        self.her,
+                        rng,
+                        self.step[s, rows],
+                        self.episode_length[s, rows],
+                        m=1,
+                        first=first,
+                    )[:, 0]
+        members = np.arange(s_count)[None, :, None]
+        flat = (idx + cap * members).ravel()
 
         def gather(a: np.ndarray, rows: np.ndarray = flat) -> np.ndarray:
             out = a.reshape(-1, *a.shape[2:]).take(rows, axis=0)
-            return out.reshape(self.num_members, n, *a.shape[2:])
+            return out.reshape(count, s_count, n, *a.shape[2:])
 
         batch = TransitionBatch(
             observation=gather(self.observation),
@@ -288,39 +321,18 @@ class PopulationReplay:
             relabelled=gather(self.relabelled),
             aux=gather(self.aux) if self.aux_dim else None,
         )
-        if self.relabel_on_sample:
-            batch = self._relabel(batch, idx, rngs, gather)
+        if relabel:
+            start = self.episode_start[members, idx]
+            goal_rows = (start + goal_t - 1) % cap + cap * members
+            new_goal = gather(self.next_achieved_goal, goal_rows.ravel())
+            reward, terminated = self._outcome(batch.next_achieved_goal, new_goal, batch.crashed)
+            batch = batch._replace(
+                desired_goal=np.where(chosen[..., None], new_goal, batch.desired_goal),
+                reward=np.where(chosen, reward, batch.reward),
+                terminated=np.where(chosen, terminated, batch.terminated),
+                relabelled=chosen,
+            )
         return batch._replace(terminated=batch.terminated.astype(np.float32))
-
-    def _relabel(
-        self,
-        batch: TransitionBatch,
-        idx: np.ndarray,
-        rngs: Sequence[np.random.Generator],
-        gather: Any,
-    ) -> TransitionBatch:
-        """HER at sample time: new goals for a share m / (m + 1) of the sampled rows."""
-        s_count, n = idx.shape
-        cap, members = self.capacity, np.arange(s_count)[:, None]
-        step = self.step[members, idx]
-        length = self.episode_length[members, idx]
-        start = self.episode_start[members, idx]
-        # The earliest state whose row is still stored: row of state t' is start + t' - 1.
-        oldest = (self.written - self.sizes)[:, None]
-        first = np.maximum(1, oldest - start + 1)
-        chosen, goal_t = np.zeros((s_count, n), dtype=bool), np.zeros((s_count, n), np.int64)
-        for s, rng in enumerate(rngs):
-            chosen[s] = rng.random(n) < self.her.relabel_fraction
-            goal_t[s] = goal_steps(self.her, rng, step[s], length[s], m=1, first=first[s])[:, 0]
-        goal_rows = (start + goal_t - 1) % cap + cap * members
-        new_goal = gather(self.next_achieved_goal, goal_rows.ravel())
-        reward, terminated = self._outcome(batch.next_achieved_goal, new_goal, batch.crashed)
-        return batch._replace(
-            desired_goal=np.where(chosen[..., None], new_goal, batch.desired_goal),
-            reward=np.where(chosen, reward, batch.reward),
-            terminated=np.where(chosen, terminated, batch.terminated),
-            relabelled=chosen,
-        )
 
     # ------------------------------------------------------------------ state
     def state_dict(self) -> dict[str, Any]:

@@ -30,7 +30,7 @@ from test_replay import (
 )
 
 from algorithms.batches import EpisodeBatch, TransitionBatch
-from algorithms.her import HERConfig
+from algorithms.her import HERConfig, goal_steps
 from algorithms.replay import EPISODE_FIELDS, PopulationReplay
 from envs.uav_nav import UAVNavEnv
 
@@ -548,3 +548,67 @@ def test_goal_spacing_is_readable() -> None:
     """Sanity of the decoding this file relies on: distinct states never reach each other."""
     env = get_env()
     assert 2 * env.config.goal_radius + 4 < SPACING
+
+
+def _reference_sample(
+    buf: PopulationReplay, n: int, gens: list[np.random.Generator]
+) -> dict[str, np.ndarray]:
+    """One batch drawn the plain way, member by member (the draw order ``sample`` promises:
+    per member its rows, then at sample time its relabel coins, then its goals)."""
+    her, cap = buf.her, buf.capacity
+    out: dict[str, list[np.ndarray]] = {name: [] for name in SAMPLE_FIELDS}
+    for s, rng in enumerate(gens):
+        rows = rng.integers(0, int(buf.sizes[s]), size=n, dtype=np.int64)
+        got = {name: getattr(buf, name)[s, rows] for name in SAMPLE_FIELDS}
+        if buf.relabel_on_sample:
+            chosen = rng.random(n) < her.relabel_fraction
+            start = buf.episode_start[s, rows]
+            first = np.maximum(1, int(buf.written[s] - buf.sizes[s]) - start + 1)
+            t = goal_steps(her, rng, buf.step[s, rows], buf.episode_length[s, rows], 1, first)
+            goal = buf.next_achieved_goal[s, (start + t[:, 0] - 1) % cap]
+            info = {"crashed": got["crashed"]}
+            reward = buf.compute_reward(got["next_achieved_goal"], goal, info)
+            term = buf.compute_terminated(got["next_achieved_goal"], goal, info)
+            got["desired_goal"] = np.where(chosen[:, None], goal, got["desired_goal"])
+            got["reward"] = np.where(chosen, reward, got["reward"]).astype(np.float32)
+            got["terminated"] = np.where(chosen, term, got["terminated"])
+            got["relabelled"] = chosen
+        got["terminated"] = got["terminated"].astype(np.float32)
+        for name in SAMPLE_FIELDS:
+            out[name].append(got[name])
+    return {name: np.stack(v) for name, v in out.items()}
+
+
+@pytest.mark.parametrize("mode", ["sample", "store"])
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_sample_steps_are_consecutive_samples(strategy: str, mode: str) -> None:
+    """``sample_steps(k)`` gives, bitwise, the batches of k ``sample`` calls, and both give
+    what the plain member-by-member draw gives (on a wrapped buffer, where ``episode`` goals
+    are cut at the oldest stored state)."""
+    env = get_env("paper_crash")
+    her = HERConfig(strategy, 4, mode)
+    buf, _, _ = fill(env, her, 3, 40, 6, seed=11)
+    assert (buf.written > buf.capacity).all()
+    steps, n = 5, 64
+    batched = buf.sample_steps(steps, n, rngs(4, 5, 6))
+    one_by_one, reference = rngs(4, 5, 6), rngs(4, 5, 6)
+    for u in range(steps):
+        single = buf.sample(n, one_by_one)
+        expected = _reference_sample(buf, n, reference)
+        for name in SAMPLE_FIELDS:
+            got = getattr(batched, name)[u]
+            assert got.dtype == getattr(single, name).dtype, name
+            np.testing.assert_array_equal(got, getattr(single, name), err_msg=name)
+            np.testing.assert_array_equal(got, expected[name], err_msg=f"{name} vs reference")
+    assert batched.aux is None
+
+
+def test_sample_steps_errors() -> None:
+    env = get_env()
+    buf, _, _ = fill(env, HERConfig("future", 4, "sample"), 2, 40, 2, seed=1)
+    with pytest.raises(ValueError, match="steps"):
+        buf.sample_steps(0, 8, rngs(0, 1))
+    with pytest.raises(ValueError, match="batch_size"):
+        buf.sample_steps(2, 0, rngs(0, 1))
+    with pytest.raises(ValueError, match="rngs: expected 2"):
+        buf.sample_steps(2, 8, rngs(0))

@@ -224,3 +224,19 @@ def test_paddpg_critic_is_trained_on_the_stored_scores() -> None:
         loss = agent.critic_loss(batch)
         flipped = agent.critic_loss(batch._replace(aux=-batch.aux))
     assert not torch.equal(loss, flipped)
+
+
+def test_sample_steps_are_the_batches_of_consecutive_samples() -> None:
+    """``OffPolicyAgent.sample_steps(n)`` (what ``update`` trains on) hands out, bitwise, the
+    minibatches of n ``sample`` calls, aux included; ``update`` on either gives equal weights."""
+    a, b = _paddpg_after_one_episode(0.5), _paddpg_after_one_episode(0.5)
+    batched, single = a.sample_steps(4), [b.sample() for _ in range(4)]
+    assert len(batched) == 4
+    for x, y in zip(batched, single, strict=True):
+        for name in x._fields:
+            assert torch.equal(getattr(x, name), getattr(y, name)), name
+    a.update(3)
+    for batch in [b.sample() for _ in range(3)]:
+        b.train_step(batch)
+    for p, q in zip(a.critic.parameters(), b.critic.parameters(), strict=True):
+        assert torch.equal(p, q)

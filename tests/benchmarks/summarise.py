@@ -101,7 +101,7 @@ def _replay_rows(data: dict) -> list[str]:
         per_call = info.get(f"{kind}_per_call")
         if per_call is None:
             continue
-        key = (bench["group"], info.get("her_m"), info.get("her_mode"))
+        key = (bench["group"], info.get("her_m"), info.get("her_mode"), info.get("steps", 1))
         rows.append((key, bench["name"], info["seeds"], kind, per_call, bench["stats"]["median"]))
     if not rows:
         return []
@@ -117,16 +117,17 @@ def _replay_rows(data: dict) -> list[str]:
     ]
 
     def order(row: tuple) -> tuple:
-        (group, m, mode), _, seeds = row[0], row[1], row[2]
-        return (REPLAY_GROUPS.index(group), str(mode), -1 if m is None else m, seeds)
+        (group, m, mode, steps), _, seeds = row[0], row[1], row[2]
+        return (REPLAY_GROUPS.index(group), str(mode), -1 if m is None else m, steps, seeds)
 
     for key, name, seeds, kind, per_call, median in sorted(rows, key=order):
         per_seed = median / seeds
         ref = single.get(key)
         ratio = f"{per_seed / ref:.2f}x" if ref else "-"
         m = "-" if key[1] is None else f"{key[1]}" + (f" @{key[2]}" if key[2] else "")
+        kind_label = kind if key[3] == 1 else f"{kind} ({key[3]} steps)"
         lines.append(
-            f"| `{name}` | {seeds} | {m} | {per_call:,} {kind} | {median * 1e6:,.0f} µs "
+            f"| `{name}` | {seeds} | {m} | {per_call:,} {kind_label} | {median * 1e6:,.0f} µs "
             f"| {per_call / median:,.0f} | {per_seed * 1e6:,.0f} µs | {ratio} |"
         )
     return lines

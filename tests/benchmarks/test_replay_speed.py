@@ -195,3 +195,23 @@ def test_sample_batch(benchmark: Any, pool: Pool, seeds: int, mode: str) -> None
         assert np.isfinite(field).all()
     assert np.isin(batch.terminated, (0.0, 1.0)).all()
     assert (np.abs(batch.x) <= 1.0).all()
+
+
+@pytest.mark.parametrize("seeds", [1, 10])
+def test_sample_steps(benchmark: Any, pool: Pool, seeds: int) -> None:
+    """The minibatches of one training episode's M = 40 gradient steps in one call
+    (``sample_steps``, what ``OffPolicyAgent.update`` draws): rows per second against
+    ``test_sample_batch``'s one batch per call, same buffer (HER future:4 at sample time)."""
+    benchmark.group = "replay-sample"
+    buf, rngs = pool.warm_buffer(seeds, 4, "sample")
+    steps = 40
+    benchmark.extra_info.update(
+        seeds=seeds, her_m=4, her_mode="sample", steps=steps, samples_per_call=seeds * BATCH * steps
+    )
+    batch = benchmark.pedantic(
+        buf.sample_steps, args=(steps, BATCH, rngs), rounds=10, iterations=1, warmup_rounds=1
+    )
+    assert batch.observation.shape == (steps, seeds, BATCH, buf.obs_dim)
+    assert batch.reward.shape == batch.terminated.shape == (steps, seeds, BATCH)
+    assert np.isin(batch.terminated, (0.0, 1.0)).all()
+    assert 0 < batch.relabelled.mean() < 1  # a share m / (m + 1) relabelled

@@ -8,7 +8,7 @@ is ``torch.optim.Adam(foreach=True)``'s, operation for operation (moments by ``l
 ``addcdiv_``), so numbers are bitwise those of ``torch.optim.Adam``: every operation is
 elementwise, and members (the leading dimension of every parameter) never mix.
 
-**Zeros before the square root.** This build's vectorised ``torch.sqrt`` is some 15x slower on
+**Zeros before the square root.** This build's vectorised ``torch.sqrt`` is some 15-20x slower on
 exact zeros than on other floats, and a network has many zero second moments (weights whose
 gradient is always zero, and, with denormals flushed (:mod:`algorithms.denormals`), every moment
 that decays below the smallest normal float). A moment below that float gets the denominator

@@ -1,7 +1,8 @@
-"""The measurements behind docs/ci.md's "Denormals" and "Where the rest goes": how many of
-Adam's moments are denormal after a number of episodes without the flush, what the
-elementwise kernels of a gradient step cost alone on the step's shapes (to set beside their
-cost inside the step, ``profile_episode.py --operators``), and how steady the machine is.
+"""The measurements behind docs/ci.md's "Denormals" and "Zeros into the square root": how many
+of Adam's moments are denormal after a number of episodes without the flush, and how many
+second moments are exact zeros with it (as shipped); what the elementwise kernels of a gradient
+step cost alone on the step's shapes, ``torch.sqrt`` on zeros among them, and how far that root
+is from a correctly rounded one; and how steady the machine is.
 
     .venv/bin/python tests/benchmarks/kernels_alone.py
 """
@@ -14,12 +15,14 @@ import statistics
 import time
 from collections.abc import Callable
 
+import numpy as np
 import torch
 
 import algorithms
 import algorithms.off_policy
 from algorithms.base import OffPolicyConfig
 from algorithms.her import HERConfig
+from algorithms.optim import SMALLEST_NORMAL
 from benchmark.loop import LoopConfig, Trainer
 
 
@@ -63,6 +66,21 @@ def main() -> None:
         print(f"  {name}: {share:.3f} of {m.numel()} entries")
     trainer.close()
 
+    shipped = Trainer(
+        "PAMDP/UAVNav-v0",
+        algorithms.REGISTRY["pdqn"],
+        OffPolicyConfig(her=HERConfig("future", 4)),
+        list(range(10)),
+        loop,
+    )
+    for episode in range(args.episodes):
+        shipped.train_episode(episode)
+    print(f"Adam second moments exactly zero after {args.episodes} episodes, flush on:")
+    for name, opt in shipped.agent.optimisers().items():
+        zeros = int((opt.exp_avg_sq == 0).sum())
+        print(f"  {name}: {zeros} of {opt.exp_avg_sq.numel()} entries")
+    shipped.close()
+
     n = 100_000
     param, num, den = torch.randn(n), torch.randn(n) * 1e-3, torch.rand(n) + 1e-3
     num_denormal = torch.full((n,), 1e-40)
@@ -82,6 +100,7 @@ def main() -> None:
         f"  bias broadcast into [10, 128, 128]: "
         f"{_median_us(lambda: target.copy_(bias.expand(10, 128, 128))):.0f} µs"
     )
+    _sqrt_on_zeros(n)
     a, b = torch.randn(10, 128, 128), torch.randn(10, 128, 64)
     samples = []
     for _ in range(12):
@@ -93,6 +112,36 @@ def main() -> None:
     print(
         f"Steadiness: bmm [10,128,128] x [10,128,64], 400 calls every 0.5 s, 12 times: "
         f"{min(samples):.0f}-{max(samples):.0f} µs per call"
+    )
+
+
+def _sqrt_on_zeros(n: int) -> None:
+    """torch.sqrt on n floats by what they hold, with Adam's floor (``clamp_min`` to the
+    smallest normal float, then ``sqrt_``) beside it; and the share of a million normal floats,
+    spread over their exponents, whose torch root differs from NumPy's correctly rounded one."""
+    g = torch.Generator().manual_seed(0)
+    uniform = torch.rand(n, generator=g)
+    cases = {
+        "uniform in [0, 1)": uniform,
+        "20% zeros": uniform * (torch.rand(n, generator=g) > 0.2),
+        "all zeros": torch.zeros(n),
+        "all 1e-30": torch.full((n,), 1e-30),
+    }
+    out = torch.empty(n)
+    print(f"  torch.sqrt on {n} floats (plain / floored as in PopulationAdam):")
+    for label, v in cases.items():
+        plain = _median_us(lambda v=v: torch.sqrt(v, out=out))
+        floored = _median_us(lambda v=v: torch.clamp_min(v, SMALLEST_NORMAL, out=out).sqrt_())
+        print(f"    {label}: {plain:.0f} / {floored:.0f} µs")
+    exponents = torch.randint(-37, 38, (1_000_000,), generator=g).to(torch.float32)
+    normal = (torch.rand(1_000_000, generator=g) + 0.1) * 10.0**exponents
+    normal = normal[torch.isfinite(normal) & (normal >= SMALLEST_NORMAL)]
+    ours = torch.sqrt(normal).view(torch.int32)
+    exact = torch.from_numpy(np.sqrt(normal.numpy())).view(torch.int32)
+    share = float((ours != exact).float().mean())
+    print(
+        f"  torch.sqrt differs from NumPy's root in the last place for {share:.2%} of "
+        f"{normal.numel()} normal floats"
     )
 
 

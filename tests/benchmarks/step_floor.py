@@ -63,7 +63,7 @@ class _Tape(TorchDispatchMode):
         if key not in self._slots:
             self._slots[key] = len(self.initial)
             self.initial.append(_copy(t) if leaf else None)
-        self._alive.append(t)
+            self._alive.append(t)
         return self._slots[key]
 
     def __torch_dispatch__(self, func, types, args=(), kwargs=None):
@@ -121,8 +121,8 @@ class _Tape(TorchDispatchMode):
                 leaves.append(t)
                 continue
             fresh = _copy(t)
-            if fresh.numel() and 0 not in fresh.stride():
-                fresh.copy_(torch.rand(fresh.shape, generator=g) * 0.5 + 0.5)
+            own = _distinct(fresh)
+            own.copy_(torch.rand(own.shape, generator=g) * 0.5 + 0.5)
             leaves.append(fresh)
         return leaves
 
@@ -137,16 +137,20 @@ class _Slot:
 
 
 def _copy(value: torch.Tensor) -> torch.Tensor:
-    """A tensor of the same shape, strides, dtype and values on storage of its own."""
+    """A tensor of the same shape, strides, dtype and values on storage of its own (an
+    expanded tensor keeps its zero strides)."""
     t = value.detach()
     span = 1 + sum((n - 1) * st for n, st in zip(t.shape, t.stride(), strict=True))
-    base = torch.zeros(max(span, 1) if t.numel() else 1, dtype=t.dtype)
-    view = base.as_strided(t.shape, t.stride())
-    if t.numel() and 0 not in t.stride():
-        view.copy_(t)
-    elif t.numel():  # an expanded tensor: one value per distinct element
-        base.as_strided(t.shape, t.stride()).fill_(0).add_(t.contiguous()[(0,) * t.dim()])
+    view = torch.zeros(max(span, 1), dtype=t.dtype).as_strided(t.shape, t.stride())
+    if t.numel():
+        _distinct(view).copy_(_distinct(t))
     return view
+
+
+def _distinct(t: torch.Tensor) -> torch.Tensor:
+    """The elements of ``t`` that own their memory: index 0 along every zero-stride
+    (expanded) dimension, so the result can be written."""
+    return t[tuple(0 if st == 0 else slice(None) for st in t.stride())]
 
 
 def _flops(func: Any, args: tuple) -> float:

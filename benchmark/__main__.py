@@ -27,6 +27,7 @@ from pathlib import Path
 
 import envs
 from algorithms import REGISTRY
+from benchmark.checkpoint import DEFAULT_EVERY_S
 from benchmark.commands import (
     cmd_calibrate,
     cmd_check,
@@ -45,6 +46,7 @@ from benchmark.commands import (
     parse_seeds,
     positive_int,
     results_root,
+    seconds,
 )
 
 
@@ -79,6 +81,14 @@ def main(argv: list[str] | None = None) -> int:
         help="results root (default results/)",
     )
     run_options.add_argument("--no-progress", action="store_true", help="no progress bars")
+    run_options.add_argument(
+        "--checkpoint-every",
+        type=seconds,
+        default=DEFAULT_EVERY_S,
+        metavar="SECONDS",
+        help="a job saves its state this often and resumes from it (default "
+        f"{DEFAULT_EVERY_S:.0f}; 0: no checkpoints)",
+    )
     run_options.add_argument(
         "--prune", action="store_true", help="remove run folders the experiment no longer has"
     )

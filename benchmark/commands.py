@@ -111,6 +111,19 @@ def positive_int(text: str) -> int:
     return value
 
 
+def seconds(text: str) -> float:
+    """A ``--checkpoint-every`` interval: a finite number of seconds >= 0 (0: off)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(
+            f"expected a number of seconds >= 0 (0: no checkpoints), got {text!r}"
+        )
+    return value
+
+
 def results_root(text: str) -> str:
     """A ``--results`` folder: it may be missing (it is created) but must not be a file."""
     if Path(text).exists() and not Path(text).is_dir():
@@ -151,7 +164,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"executor {executor.name} x{executor.workers}, results in {store.root}"
     )
     started = datetime.now(UTC).isoformat(timespec="seconds")
-    report = run_jobs(jobs, name, store, executor, show_progress=not args.no_progress)
+    every = args.checkpoint_every or None
+    report = run_jobs(jobs, name, store, executor, not args.no_progress, every)
     print(f"{name}: {report.summary()}")
     append_run_log(store.root, "run", name, started, report.wall_s, report)
     for job, message in report.failed:

@@ -22,6 +22,7 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
 
+from benchmark.checkpoint import CheckpointPlan
 from benchmark.jobs import JobOutput, run_job
 
 EXECUTORS = ("local", "ray")
@@ -41,7 +42,11 @@ class Executor:
     on_progress: Callable[[int, int], None] | None = None
     """Called with (job key, seed-episodes) by executors that run in the driver's process."""
 
-    def submit(self, key: int, config: dict[str, Any]) -> Any:
+    def submit(
+        self, key: int, config: dict[str, Any], checkpoint: CheckpointPlan | None = None
+    ) -> Any:
+        """Start the job; with ``checkpoint`` it resumes from and writes that checkpoint
+        (executors whose workers share the driver's filesystem; Ray's do not use it)."""
         raise NotImplementedError
 
     def wait(self, handles: Iterable[Any], timeout: float) -> list[Any]:
@@ -75,7 +80,9 @@ class SerialExecutor(Executor):
     def __init__(self) -> None:
         self._events: list[tuple[int, int]] = []
 
-    def submit(self, key: int, config: dict[str, Any]) -> _Done:
+    def submit(
+        self, key: int, config: dict[str, Any], checkpoint: CheckpointPlan | None = None
+    ) -> _Done:
         def report(n: int) -> None:
             if self.on_progress is not None:
                 self.on_progress(key, n)
@@ -83,7 +90,7 @@ class SerialExecutor(Executor):
                 self._events.append((key, n))
 
         try:
-            return _Done(run_job(config, report), None)
+            return _Done(run_job(config, report, checkpoint=checkpoint), None)
         except Exception as exc:  # reported by the runner like a worker's failure
             return _Done(None, exc)
 
@@ -101,8 +108,10 @@ class SerialExecutor(Executor):
         return events
 
 
-def _pool_worker(key: int, config: dict[str, Any], events: Any) -> JobOutput:
-    return run_job(config, lambda n: events.put((key, n)), threads=1)
+def _pool_worker(
+    key: int, config: dict[str, Any], events: Any, checkpoint: CheckpointPlan | None
+) -> JobOutput:
+    return run_job(config, lambda n: events.put((key, n)), threads=1, checkpoint=checkpoint)
 
 
 class LocalExecutor(Executor):
@@ -117,8 +126,10 @@ class LocalExecutor(Executor):
         self._events = self._manager.Queue()
         self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
 
-    def submit(self, key: int, config: dict[str, Any]) -> Future:
-        return self._pool.submit(_pool_worker, key, config, self._events)
+    def submit(
+        self, key: int, config: dict[str, Any], checkpoint: CheckpointPlan | None = None
+    ) -> Future:
+        return self._pool.submit(_pool_worker, key, config, self._events, checkpoint)
 
     def wait(self, handles: Iterable[Any], timeout: float) -> list[Any]:
         done, _ = wait(list(handles), timeout=timeout, return_when=FIRST_COMPLETED)
@@ -168,7 +179,10 @@ class RayExecutor(Executor):
         self._events = Queue()
         self._task = ray.remote(num_cpus=1)(_ray_worker)
 
-    def submit(self, key: int, config: dict[str, Any]) -> Any:
+    def submit(
+        self, key: int, config: dict[str, Any], checkpoint: CheckpointPlan | None = None
+    ) -> Any:
+        # A Ray worker may be another machine: no shared folder for a checkpoint.
         return self._task.remote(key, config, self._events)
 
     def wait(self, handles: Iterable[Any], timeout: float) -> list[Any]:

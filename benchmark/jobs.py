@@ -8,6 +8,7 @@ driver writes the results.
 
 from __future__ import annotations
 
+import collections
 import csv
 import dataclasses
 import hashlib
@@ -17,6 +18,7 @@ import os
 import pickle
 import platform
 import re
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmark.checkpoint import CheckpointPlan
 from benchmark.config import job_parts
 from benchmark.env_source import import_modules
 from benchmark.loop import make_agent, train
@@ -143,6 +146,9 @@ class JobOutput:
     pid: int
     torch_threads: int
     diverged: list[bool]
+    segments: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    """The runs the job took (``benchmark.loop.TrainResult.segments``): one, unless it
+    resumed from a checkpoint; ``wall_s`` sums them."""
 
 
 def _csv_bytes(columns: tuple[str, ...], data: dict[str, np.ndarray]) -> bytes:
@@ -159,13 +165,31 @@ def _csv_bytes(columns: tuple[str, ...], data: dict[str, np.ndarray]) -> bytes:
     return out.getvalue().encode()
 
 
+def _interned(value: Any) -> Any:
+    """``value`` with every string interned, dicts and sequences rebuilt around them: pickle
+    writes a string (or container) once and then refers back to it when it meets the same
+    object again, so without this ``policy.pt``'s bytes would depend on which equal values
+    happen to be one object (a job resumed from a checkpoint holds unpickled copies) and not
+    on the values alone. Every container is rebuilt, so only strings and tensors repeat."""
+    if type(value) is str:
+        return sys.intern(value)
+    if type(value) in (dict, collections.OrderedDict):
+        return type(value)((_interned(k), _interned(v)) for k, v in value.items())
+    if type(value) in (list, tuple):
+        return type(value)(_interned(v) for v in value)
+    return value
+
+
 def run_job(
     config: dict[str, Any],
     progress: Callable[[int], None] | None = None,
     threads: int = 1,
+    checkpoint: CheckpointPlan | None = None,
 ) -> JobOutput:
     """Train the job described by ``config`` (a ``config.json``) and return its files.
-    ``progress(n)`` is called after every episode with the number of seeds trained."""
+    ``progress(n)`` is called after every episode with the number of seeds trained. With
+    ``checkpoint`` the job resumes from its checkpoint, if it has one, and writes one as it
+    trains (:mod:`benchmark.checkpoint`); its files are the same either way."""
     import torch
 
     torch.set_num_threads(threads)
@@ -179,16 +203,14 @@ def run_job(
         if progress is not None:
             progress(len(seeds))
 
-    result = train(config["env"], algo_cls, algo_config, seeds, loop, on_episode)
+    result = train(config["env"], algo_cls, algo_config, seeds, loop, on_episode, checkpoint)
     policy = io.BytesIO()
-    torch.save(
-        {
-            "config": config,
-            "algo_class": f"{algo_cls.__module__}:{algo_cls.__qualname__}",
-            "state": result.agent.state_dict(),
-        },
-        policy,
-    )
+    blob = {
+        "config": config,
+        "algo_class": f"{algo_cls.__module__}:{algo_cls.__qualname__}",
+        "state": result.agent.state_dict(),
+    }
+    torch.save(_interned(blob), policy)
     wall = result.episode_wall_s
     timing = {"episode": np.arange(len(wall)), "wall_s": np.round(wall, 3)}
     files = {
@@ -201,11 +223,12 @@ def run_job(
         files=files,
         started=started,
         ended=datetime.now(UTC).isoformat(timespec="seconds"),
-        wall_s=round(time.perf_counter() - t0, 3),
+        wall_s=round(result.segments[-1]["before_s"] + time.perf_counter() - t0, 3),
         host=platform.node(),
         pid=os.getpid(),
         torch_threads=torch.get_num_threads(),
         diverged=[bool(d) for d in result.diverged],
+        segments=result.segments,
     )
 
 

@@ -26,9 +26,11 @@ built (:func:`algorithms.base.is_self_training`).
 from __future__ import annotations
 
 import math
+import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
@@ -43,6 +45,7 @@ from algorithms.base import (
     is_self_training,
 )
 from benchmark.batched import MULTI_AGENT_ENVS, make_envs
+from benchmark.checkpoint import CheckpointPlan
 from benchmark.env_source import EnvContractError
 from benchmark.episodes import AgentPolicy, Episodes, member_metrics, play
 from benchmark.evaluate import Evaluator
@@ -159,7 +162,10 @@ class TrainResult:
     agent: Algorithm | SelfTraining
     diverged: np.ndarray
     wall_s: float
-    """Wall time of the whole training (s)."""
+    """Wall time of the whole training (s), summed over the runs of a resumed job."""
+    segments: list[dict[str, Any]] = field(default_factory=list)
+    """The runs the training took: one unless it resumed from a checkpoint
+    (:attr:`_Progress.segments`)."""
 
 
 def make_agent(
@@ -315,6 +321,21 @@ class Trainer:
             self._final.close()
 
 
+@dataclass
+class _Progress:
+    """Everything a training run has built so far: what a checkpoint holds
+    (:mod:`benchmark.checkpoint`)."""
+
+    trainer: Trainer
+    train_rows: list[dict[str, np.ndarray]] = field(default_factory=list)
+    eval_rows: list[dict[str, np.ndarray]] = field(default_factory=list)
+    wall: list[float] = field(default_factory=list)
+    """Training wall time (s) at the end of each episode, summed over the runs of the job."""
+    next_episode: int = 0
+    segments: list[dict[str, Any]] = field(default_factory=list)
+    """One entry per run of the job: the episode it started from and the driver's facts."""
+
+
 def train(
     env_id: str,
     algo_cls: AlgorithmClass,
@@ -322,21 +343,31 @@ def train(
     seeds: list[int],
     loop: LoopConfig,
     on_episode: Callable[[int], None] | None = None,
+    checkpoint: CheckpointPlan | None = None,
 ) -> TrainResult:
     """Train a population (one member per seed) and return its metrics. ``algo_cls`` meets
-    either contract of :mod:`algorithms.base`; TypeError for a class that meets neither."""
+    either contract of :mod:`algorithms.base`; TypeError for a class that meets neither.
+
+    With ``checkpoint``, the state is saved every ``checkpoint.every_s`` seconds and a run
+    starts from the saved state when there is one (``on_episode`` is then called for each
+    episode already trained); the result is the same as without (a self-training algorithm
+    runs its own loop and is not checkpointed)."""
     if is_self_training(algo_cls):
-        return _train_itself(env_id, algo_cls, algo_config, seeds, loop, on_episode)
-    start = time.perf_counter()
-    trainer = Trainer(env_id, algo_cls, algo_config, seeds, loop)
+        result = _train_itself(env_id, algo_cls, algo_config, seeds, loop, on_episode)
+        result.segments = [{"from_episode": 0, "before_s": 0.0, **_segment(checkpoint)}]
+        return result
+    saved = checkpoint.load() if checkpoint is not None else None
+    progress: _Progress = saved or _Progress(Trainer(env_id, algo_cls, algo_config, seeds, loop))
+    before = progress.wall[-1] if progress.wall else 0.0  # training time of earlier runs
+    segment = {"from_episode": progress.next_episode, "before_s": round(before, 3)}
+    progress.segments.append({**segment, **_segment(checkpoint)})
+    trainer = progress.trainer
+    start = time.perf_counter() - before
     multi = env_id in MULTI_AGENT_ENVS
     train_cols = MULTI_TRAIN_COLUMNS if multi else TRAIN_COLUMNS
     eval_cols = MULTI_EVAL_COLUMNS if multi else EVAL_COLUMNS
     s = trainer.s
     ids = {"member": np.arange(s), "seed": np.asarray(seeds, dtype=np.int64)}
-    train_rows: list[dict[str, np.ndarray]] = []
-    eval_rows: list[dict[str, np.ndarray]] = []
-    wall: list[float] = []
 
     def diverged() -> np.ndarray:
         return np.asarray(getattr(trainer.agent, "diverged", np.zeros(s, dtype=bool)))
@@ -352,33 +383,51 @@ def train(
         # diverged: this point's state, not a live view of the agent's array
         row = {**ids, "episode": np.full(s, trained), **_eval_row(m, diverged().copy())}
         keep = scheduled | last
-        eval_rows.append(row if keep.all() else {k: v[keep] for k, v in row.items()})
+        progress.eval_rows.append(row if keep.all() else {k: v[keep] for k, v in row.items()})
 
+    if on_episode is not None:
+        for episode in range(progress.next_episode):
+            on_episode(episode)
     everyone = np.ones(s, dtype=bool)
-    evaluate(0, everyone, ~everyone)  # the untrained policy: learning curves start at 0
-    for episode in range(loop.episodes):
+    if progress.next_episode == 0:
+        evaluate(0, everyone, ~everyone)  # the untrained policy: learning curves start at 0
+    for episode in range(progress.next_episode, loop.episodes):
         training = trainer.training.copy()  # the members this episode trains
         metrics = trainer.train_episode(episode)
         row = {**ids, "episode": np.full(s, episode), **metrics}
-        train_rows.append(row if training.all() else {k: v[training] for k, v in row.items()})
-        wall.append(time.perf_counter() - start)
+        kept = row if training.all() else {k: v[training] for k, v in row.items()}
+        progress.train_rows.append(kept)
+        progress.wall.append(time.perf_counter() - start)
         last = training & (~trainer.training | (episode + 1 == loop.episodes))
         scheduled = training & loop.evaluates_after(episode)
         if (scheduled | last).any():
             evaluate(episode + 1, scheduled, last)
+        progress.next_episode = episode + 1
         if on_episode is not None:
             on_episode(episode)
         if not trainer.training.any():  # every member has reached max_env_steps
             break
+        if checkpoint is not None and episode + 1 < loop.episodes and checkpoint.due():
+            checkpoint.save(progress)
     trainer.close()
     return TrainResult(
-        train=_columns(train_rows, train_cols),
-        evaluation=_columns(eval_rows, eval_cols),
-        episode_wall_s=np.asarray(wall),
+        train=_columns(progress.train_rows, train_cols),
+        evaluation=_columns(progress.eval_rows, eval_cols),
+        episode_wall_s=np.asarray(progress.wall),
         agent=trainer.agent,
         diverged=diverged().copy(),
         wall_s=time.perf_counter() - start,
+        segments=progress.segments,
     )
+
+
+def _segment(checkpoint: CheckpointPlan | None) -> dict[str, Any]:
+    """This run's entry of :attr:`_Progress.segments` besides its first episode."""
+    return {
+        "started": datetime.now(UTC).isoformat(timespec="seconds"),
+        "host": platform.node(),
+        **(checkpoint.segment if checkpoint is not None else {}),
+    }
 
 
 def _eval_row(m: dict[str, np.ndarray], diverged: np.ndarray) -> dict[str, np.ndarray]:

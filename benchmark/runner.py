@@ -14,6 +14,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
+from benchmark.checkpoint import DEFAULT_EVERY_S
 from benchmark.executors import Executor
 from benchmark.jobs import Job
 from benchmark.store import ResultsStore
@@ -72,10 +73,13 @@ def run_jobs(
     store: ResultsStore,
     executor: Executor,
     show_progress: bool = True,
+    checkpoint_every_s: float | None = DEFAULT_EVERY_S,
 ) -> RunReport:
     """Run ``jobs`` (of one or several experiments) on one executor, dearest first
     (:func:`estimated_cost`; longest-processing-time-first scheduling), so no worker is left
-    idle while one long job finishes. The report says how busy the workers were."""
+    idle while one long job finishes. The report says how busy the workers were. Each job
+    writes a checkpoint into its folder every ``checkpoint_every_s`` seconds and resumes
+    from it (:mod:`benchmark.checkpoint`; None: no checkpoints)."""
     from tqdm import tqdm
 
     start = time.perf_counter()
@@ -137,7 +141,10 @@ def run_jobs(
                     store.unlock(job)
                     settled(job, report.copied)
                     continue
-                running[executor.submit(keys[id(job)], job.config)] = job
+                plan = None
+                if checkpoint_every_s is not None:
+                    plan = store.checkpoint_plan(job, checkpoint_every_s)
+                running[executor.submit(keys[id(job)], job.config, plan)] = job
             if running:
                 finished = executor.wait(running, timeout=POLL_S)
                 for _key, n in executor.progress():

@@ -29,6 +29,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from benchmark.checkpoint import CHECKPOINT_FILE, CheckpointPlan
 from benchmark.jobs import NAMING_KEYS, Job, JobOutput, canonical_json, slug
 
 PACKAGES = ("torch", "numpy", "gymnasium", "pettingzoo", "scipy", "pandas", "matplotlib")
@@ -337,6 +338,13 @@ class ResultsStore:
             stale.unlink(missing_ok=True)  # leftovers of a killed runner
         atomic_write(folder / "config.json", (json.dumps(job.config, indent=2) + "\n").encode())
 
+    def checkpoint_plan(self, job: Job, every_s: float) -> CheckpointPlan:
+        """Where ``job`` keeps its checkpoint (its folder), written every ``every_s`` s; the
+        run's git commit goes into the manifest's ``segments`` (the lock must be held)."""
+        return CheckpointPlan(
+            self.job_dir(job) / CHECKPOINT_FILE, job.hash, every_s, {"git": git_commit()}
+        )
+
     def finish(self, job: Job, output: JobOutput, executor: str, extra: dict[str, Any]) -> None:
         """Write the job's files, its manifest, then DONE."""
         folder = self.job_dir(job)
@@ -364,10 +372,12 @@ class ResultsStore:
             "packages": package_versions(),
             "git": git_commit(),
             "files": files,
+            "segments": output.segments,
             **extra,
         }
         atomic_write(folder / "manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
         atomic_write(folder / "DONE", b"")
+        (folder / CHECKPOINT_FILE).unlink(missing_ok=True)
 
     def copy_from(self, job: Job, source: Path) -> None:
         """Finish ``job`` with the files of an identical finished job."""
@@ -384,3 +394,4 @@ class ResultsStore:
         )
         atomic_write(folder / "manifest.json", (json.dumps(manifest, indent=2) + "\n").encode())
         atomic_write(folder / "DONE", b"")
+        (folder / CHECKPOINT_FILE).unlink(missing_ok=True)  # of an interrupted run

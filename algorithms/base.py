@@ -237,6 +237,9 @@ class OffPolicyConfig:
     """First training episodes acting uniformly at random; the epsilon schedule starts after."""
     inverting_gradients: bool = False
     """Bound the actor by inverting gradients (Hausknecht & Stone 2016) instead of tanh."""
+    td_target_range: tuple[float, float] | None = None
+    """Clamp every critic target to ``[low, high]`` (learning units, after ``reward_scale``;
+    HER-MPDQN's HER agents: [-100, 0]); None: no clamp."""
 
     def __post_init__(self) -> None:
         for name in ("lr_critic", "lr_actor", "tau", "noise_std", "grad_clip"):
@@ -275,6 +278,20 @@ class OffPolicyConfig:
             raise ValueError(
                 "need 0 <= epsilon_end <= epsilon_start <= 1, got "
                 f"{self.epsilon_start!r}, {self.epsilon_end!r}"
+            )
+        span = self.td_target_range
+        if span is not None and not (
+            isinstance(span, tuple)
+            and len(span) == 2
+            and all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                for v in span
+            )
+            and span[0] < span[1]
+        ):
+            raise ValueError(
+                f"td_target_range must be two finite numbers [low, high] with low < high "
+                f"(or unset: no clamp), got {span!r}"
             )
         if not self.hidden or any(not isinstance(h, int) or h < 1 for h in self.hidden):
             raise ValueError(

@@ -139,7 +139,7 @@ class DQNDiscrete(OffPolicyAgent):
     def critic_loss(self, b: TrainBatch) -> torch.Tensor:
         with torch.no_grad():
             q_next = self.critic_target(b.next_obs, b.goal).amax(-1)
-            target = b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next
+            target = self.bellman(b, q_next)
         index = self.encode(b.k, b.x)
         q = self.critic(b.obs, b.goal).gather(-1, index.unsqueeze(-1)).squeeze(-1)
         return (q - target).pow(2).mean(1)

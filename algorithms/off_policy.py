@@ -315,6 +315,13 @@ class OffPolicyAgent:
                 for target, i, old in zip(self._targets, idx, saved, strict=True):
                     target.index_copy_(0, i, old)
 
+    def bellman(self, b: TrainBatch, q_next: torch.Tensor) -> torch.Tensor:
+        """The critic target ``r + gamma (1 - terminated) q_next`` [S, N] of every algorithm,
+        clamped to ``td_target_range`` when that is set."""
+        target = b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next
+        span = self.cfg.td_target_range
+        return target if span is None else target.clamp(span[0], span[1])
+
     def inverted_gradient_loss(
         self, raw: torch.Tensor, value: Callable[[torch.Tensor], torch.Tensor]
     ) -> torch.Tensor:

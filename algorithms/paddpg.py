@@ -132,7 +132,7 @@ class PADDPG(OffPolicyAgent):
         with torch.no_grad():
             scores_next, x_next = self.policy(self.actor_target, b.next_obs, b.goal)
             q_next = self.critic_target(b.next_obs, b.goal, scores_next, x_next)
-            target = b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next[..., 0]
+            target = self.bellman(b, q_next[..., 0])
         q = self.critic(b.obs, b.goal, b.aux, b.x)[..., 0]
         return (q - target).pow(2).mean(1)
 

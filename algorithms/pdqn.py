@@ -70,7 +70,7 @@ class PDQN(OffPolicyAgent):
         with torch.no_grad():
             x_next = self.policy_params(self.actor_target, b.next_obs, b.goal)
             q_next = self.q_values(self.critic_target, b.next_obs, b.goal, x_next).amax(-1)
-            return b.reward + self.cfg.gamma * (1.0 - b.terminated) * q_next
+            return self.bellman(b, q_next)
 
     def regression_loss(self, q: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """Per-member loss of the taken actions' Q [S, N] against the targets: mean square."""

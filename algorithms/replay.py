@@ -196,26 +196,36 @@ class PopulationReplay:
         m = self.her.m
         if m == 0 or self.relabel_on_sample:
             return rows
-        goal_t = goal_steps(self.her, rng, t_idx, ep.length[s, e_idx])
-        new_goal = ep.achieved_goal[s, e_idx[:, None], goal_t]  # [n, m, G]
-        next_ag = np.broadcast_to(rows["next_achieved_goal"][:, None], new_goal.shape)
-        crashed = np.broadcast_to(rows["crashed"][:, None], (n, m))
+        # The transitions that get copies: all, or (without final_goal) all but each
+        # episode's last. Each is followed by its m copies, in order.
+        length = ep.length[s, e_idx]
+        has = np.ones(n, dtype=bool) if self.her.final_goal else t_idx < length - 1
+        sel = np.flatnonzero(has)
+        goal_t = goal_steps(self.her, rng, t_idx[sel], length[sel])
+        new_goal = ep.achieved_goal[s, e_idx[sel, None], goal_t]  # [n_sel, m, G]
+        next_ag = np.broadcast_to(rows["next_achieved_goal"][sel, None], new_goal.shape)
+        crashed = np.broadcast_to(rows["crashed"][sel, None], (len(sel), m))
         reward, terminated = self._outcome(next_ag, new_goal, crashed)
+        if self.her.terminal == "keep":  # HER-MPDQN: the real transition's flag
+            terminated = np.broadcast_to(rows["terminated"][sel, None], crashed.shape)
         relabel = {
             "desired_goal": new_goal,
             "next_achieved_goal": next_ag,
             "reward": reward,
             "terminated": terminated,
             "crashed": crashed,
-            "relabelled": np.ones((n, m), dtype=bool),
+            "relabelled": np.ones((len(sel), m), dtype=bool),
         }
+        block = 1 + m * has  # rows of each transition's block: itself, then its copies
+        start = np.cumsum(block) - block
+        copy_rows = (start[sel, None] + 1 + np.arange(m)).ravel()
         out: dict[str, np.ndarray] = {}
         for name, real in rows.items():
-            if name in relabel:
-                block = np.concatenate([real[:, None], relabel[name]], axis=1)
-            else:
-                block = np.repeat(real[:, None], 1 + m, axis=1)
-            out[name] = block.reshape((n * (1 + m), *real.shape[1:]))
+            value = np.empty((int(block.sum()), *real.shape[1:]), dtype=real.dtype)
+            value[start] = real
+            copies = relabel[name] if name in relabel else np.repeat(real[sel, None], m, axis=1)
+            value[copy_rows] = copies.reshape((len(sel) * m, *real.shape[1:]))
+            out[name] = value
         return out
 
     def _outcome(
@@ -349,7 +359,9 @@ class PopulationReplay:
             batch = batch._replace(
                 desired_goal=np.where(chosen[..., None], new_goal, batch.desired_goal),
                 reward=np.where(chosen, reward, batch.reward),
-                terminated=np.where(chosen, terminated, batch.terminated),
+                terminated=np.where(
+                    chosen & (self.her.terminal == "recompute"), terminated, batch.terminated
+                ),
                 relabelled=chosen,
             )
         return batch._replace(terminated=batch.terminated.astype(np.float32))

@@ -21,6 +21,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from envs.vector_reset import copies_to_reset
+
 AUTORESET_MODES = tuple(m.value for m in AutoresetMode)
 
 
@@ -234,35 +236,7 @@ class BatchVectorEnv(VectorEnv):
         seed: int | list[int | None] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        if seed is None:
-            seeds: list[int | None] = [None] * self.num_envs
-        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(
-                    f"seed must be None, an int or a list of {self.num_envs} seeds; "
-                    f"got a list of length {len(seeds)}"
-                )
-        mask = np.ones(self.num_envs, dtype=bool)
-        if options is not None and "reset_mask" in options:
-            mask = options["reset_mask"]
-            if not (
-                isinstance(mask, np.ndarray)
-                and mask.dtype == np.bool_
-                and mask.shape == (self.num_envs,)
-            ):
-                raise ValueError(
-                    f"options['reset_mask'] must be a bool ndarray of shape ({self.num_envs},), "
-                    f"got {mask!r}"
-                )
-            if self._needs_reset and not mask.all():
-                raise ValueError("the first reset must reset every env (reset_mask all True)")
-        idx = self._all[mask]
-        for i in idx.tolist():
-            if seeds[i] is not None or self._needs_reset:
-                self._rngs[i], _ = seeding.np_random(seeds[i])
+        idx = copies_to_reset(self.num_envs, seed, options, self._needs_reset, self._rngs)
         self._reset_copies(idx)
         self._needs_reset = False
         return self._batch.observe(), {}

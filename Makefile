@@ -18,9 +18,10 @@ PAPER        := fig3 fig4
 # the obstacle envs at their budgets, every algorithm on the v1 ones (docs/experiments.md): their
 # own target, as together they cost more than make reproduce.
 EXTRA        := her_readings ablations sb3_crosscheck obstacles_long obstacles_v1 baselines_v1
-# The public HER-MPDQN code's two tasks, our algorithms beside its imported results
-# (docs/experiments.md): their own target, as they would push reproduce-extra past an hour.
-PEER         := peer_moving peer_catching
+# The public HER-MPDQN code's two tasks, our algorithms beside its imported results, and the
+# experiment that changes one of its choices at a time (docs/experiments.md): their own
+# target, as they would push reproduce-extra past an hour.
+PEER         := peer_moving peer_catching peer_her
 # Platform and Goal under the published protocols of MP-DQN and HyAR (docs/experiments.md,
 # "Published protocols"): tens of CPU-hours, so their own target, resumable job by job.
 STANDARD     := standard_mpdqn standard_hyar

@@ -66,6 +66,16 @@ PEER_ROLES = (PEER_HER_PDQN, PEER_HER_MPDQN, PEER_MPDQN, PEER_PDQN, PEER_RANDOM)
 """One per algorithm of the comparison with the public HER-MPDQN code: our runs (experiments
 peer_moving and peer_catching) and its imported results (experiment peer_results) share them,
 so the two are paired by role and env, never by label."""
+PEER_HER_ROLES = (
+    Role("peer_her.ours", "peer_her", "our HER-MP-DQN on the simple task (peer_moving's)"),
+    Role("peer_her.terminal", "peer_her", "... with relabelled copies keeping the real flag"),
+    Role("peer_her.final_goal", "peer_her", "... with future goals that skip the final state"),
+    Role("peer_her.clamp", "peer_her", "... with critic targets clamped to [-100, 0]"),
+    Role("peer_her.inverting", "peer_her", "... with inverting gradients instead of tanh"),
+    Role("peer_her.all", "peer_her", "... with all four of the public code's choices"),
+)
+"""The runs of the experiment that locates a disagreement with the public code on its simple
+task, one difference at a time (:mod:`paper_figures.verdicts.peer_differences`)."""
 STANDARD_PDQN = Role("standard.pdqn", "", "P-DQN on Platform or Goal")
 STANDARD_MPDQN = Role("standard.mpdqn", "", "MP-DQN on Platform or Goal")
 STANDARD_PADDPG = Role("standard.paddpg", "", "PA-DDPG on Platform or Goal")
@@ -96,6 +106,7 @@ ROLES: tuple[Role, ...] = (
     ABLATIONS_DEFAULTS,
     AGGREGATE_REFERENCE,
     *PEER_ROLES,
+    *PEER_HER_ROLES,
     *STANDARD_ROLES,
     *COMPARE_ROLES,
 )

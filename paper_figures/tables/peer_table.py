@@ -1,6 +1,8 @@
 """The comparison with the public HER + P-DQN code on its tasks:
 ``<results>/tables/peer.{md,csv}``, only if the store has its imported results or our runs on
-its tasks (:mod:`paper_figures.verdicts.peer_comparison`)."""
+its tasks (:mod:`paper_figures.verdicts.peer_comparison`), and with experiment ``peer_her``'s
+runs a section that locates a disagreement one difference at a time, also as
+``peer_differences.csv`` (:mod:`paper_figures.verdicts.peer_differences`)."""
 
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from paper_figures.verdicts.peer_comparison import (
     has_peer_runs,
     peer_rows,
 )
+from paper_figures.verdicts.peer_differences import DifferenceRow, difference_rows
 
 PEER_COLUMNS = [
     "task", "env", "algorithm", "measure", "theirs_seeds", "theirs_mean", "theirs_iqm",
@@ -50,10 +53,10 @@ def _side_cells(s: Side | str) -> str:
     return f"{s.values.size}, {fmt(s.mean, 3)}, {fmt(s.iqm[0], 3)} [{fmt(lo, 3)}, {fmt(hi, 3)}]"
 
 
-def _difference(row: PeerRow) -> str:
-    if row.difference is None:
+def _signed(d: tuple[float, float, float] | None) -> str:
+    """``+0.123 [0.050, 0.200]``, or "-" without a difference."""
+    if d is None:
         return "-"
-    d = row.difference
     return f"{'+' if d[0] >= 0 else ''}{fmt(d[0], 3)} [{fmt(d[1], 3)}, {fmt(d[2], 3)}]"
 
 
@@ -68,7 +71,7 @@ def display_rows(rows: Sequence[PeerRow]) -> list[list[str]]:
             r.name,
             _side_cells(r.theirs),
             _side_cells(r.ours),
-            _difference(r),
+            _signed(r.difference),
             f"**{r.verdict}**" if r.verdict != "-" else "-",
             f"{_converged(r.theirs)} / {_converged(r.ours)}",
         ]
@@ -113,6 +116,65 @@ def peer_markdown(rows: Sequence[PeerRow]) -> str:
     return markdown_table(PEER_HEADER, display_rows(rows)) + "\n" + notes + "\n"
 
 
+DIFFERENCES_HEADER = [
+    "run",
+    "changes from ours",
+    "seeds, mean, IQM [95% CI]",
+    "run - ours [95% CI]",
+    "run - theirs [95% CI]",
+    "against theirs",
+]
+DIFFERENCES_COLUMNS = [
+    "role", "label", "changes", "seeds", "mean", "iqm", "iqm_low", "iqm_high", "versus_ours",
+    "versus_ours_low", "versus_ours_high", "versus_theirs", "versus_theirs_low",
+    "versus_theirs_high", "verdict", "missing",
+]  # fmt: skip
+
+
+def differences_markdown(rows: Sequence[DifferenceRow]) -> str:
+    """The section of peer.md that locates a disagreement, one difference at a time."""
+    table = [
+        [
+            r.run.ref.label if not isinstance(r.run, str) else r.role.name,
+            r.role.what,
+            _side_cells(r.run),
+            _signed(r.versus_ours),
+            _signed(r.versus_theirs),
+            f"**{r.verdict}**" if r.verdict != "-" else "-",
+        ]
+        for r in rows
+    ]
+    notes = (
+        "Experiment peer_her: our HER-MP-DQN on the simple task at peer_moving's budget and "
+        "settings, with one of the public code's choices at a time, then all four "
+        "(benchmark/experiments/peer_her.toml says how each is read from its code). Measure, "
+        "intervals and the verdict against theirs (its HER-MP-DQN, 7 seeds) as in the table "
+        "above; run - ours is the same unpaired difference of per-seed means against the "
+        "first row. A choice explains the gap when its run agrees with theirs and ours does "
+        "not."
+    )
+    return (
+        "## Which difference matters (HER-MP-DQN, simple task)\n\n"
+        + markdown_table(DIFFERENCES_HEADER, table)
+        + "\n"
+        + notes
+        + "\n"
+    )
+
+
+def differences_csv(rows: Sequence[DifferenceRow]) -> list[list[str]]:
+    out = []
+    for r in rows:
+        ours = r.versus_ours or (float("nan"),) * 3
+        theirs = r.versus_theirs or (float("nan"),) * 3
+        out.append(
+            [r.role.name, r.run.ref.label if not isinstance(r.run, str) else "", r.role.what,
+             *_csv_side(r.run), *(fmt(x, 4, "") for x in (*ours, *theirs)), r.verdict,
+             r.run if isinstance(r.run, str) else ""]
+        )  # fmt: skip
+    return out
+
+
 def write_peer(results: Results, out_dir: Path) -> list[Path]:
     """``peer.{md,csv}`` if the store has runs on the public code's tasks (else nothing)."""
     if not has_peer_runs(results):
@@ -121,7 +183,10 @@ def write_peer(results: Results, out_dir: Path) -> list[Path]:
     md = "# Against the public HER + P-DQN code on its tasks\n\n" + (
         peer_markdown(rows) if rows else NO_PEER + "\n"
     )
-    return [
-        write_text(out_dir / "peer.md", md),
-        write_text(out_dir / "peer.csv", csv_text(PEER_COLUMNS, csv_rows(rows))),
-    ]
+    written = [write_text(out_dir / "peer.csv", csv_text(PEER_COLUMNS, csv_rows(rows)))]
+    differences = difference_rows(results)
+    if differences:
+        md += "\n" + differences_markdown(differences)
+        csv = csv_text(DIFFERENCES_COLUMNS, differences_csv(differences))
+        written.append(write_text(out_dir / "peer_differences.csv", csv))
+    return [write_text(out_dir / "peer.md", md), *written]

@@ -1,0 +1,58 @@
+"""Which difference from the public HER + P-DQN code matters on its simple task: experiment
+``peer_her`` trains our HER-MP-DQN on ``PAMDP/PeerMoving-v0`` with one of that code's choices
+at a time (then all four), and each run is set beside ours (the same job as peer_moving's
+HER-MP-DQN) and beside theirs (its committed HER-MP-DQN results), by the comparison's own
+measure and rule (:mod:`paper_figures.verdicts.peer_comparison`): the final greedy success,
+the difference of the per-seed means with its 95% bootstrap CI, agree when it covers 0.
+
+A difference *explains* the gap to theirs when its run agrees with theirs while ours does
+not; the table states both verdicts and leaves that reading to them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from paper_figures.data import metrics, stats
+from paper_figures.data.load import Results
+from paper_figures.data.roles import PEER_HER_MPDQN, PEER_HER_ROLES, Role
+from paper_figures.verdicts.peer_comparison import TASKS, THEIRS, Side, side, verdict_of
+
+EXPERIMENT = "peer_her"
+TASK = TASKS[0]
+"""The simple task (PAMDP/PeerMoving-v0), its final greedy success."""
+
+
+@dataclass(frozen=True)
+class DifferenceRow:
+    role: Role
+    """Its ``what`` says what the run changes from ours."""
+    run: Side | str
+    """The run's side, or why there is none."""
+    versus_ours: tuple[float, float, float] | None
+    """This run - ours: the difference of the per-seed means and its 95% CI."""
+    versus_theirs: tuple[float, float, float] | None
+    verdict: str
+    """Against theirs, by the comparison's rule ("-" without both sides)."""
+
+
+def _difference(a: Side | str, b: Side | str) -> tuple[float, float, float] | None:
+    if isinstance(a, str) or isinstance(b, str):
+        return None
+    d = stats.unpaired_difference_ci(a.values, b.values, metrics.rng(), metrics.REPS)
+    return (float(d[0]), float(d[1]), float(d[2]))
+
+
+def difference_rows(results: Results) -> list[DifferenceRow]:
+    """One row per run of ``peer_her`` in the store, in the file's order; [] without any."""
+    if EXPERIMENT not in set(results.runs["experiment"]):
+        return []
+    ours = side(results, PEER_HER_ROLES[0], EXPERIMENT, TASK)
+    theirs = side(results, PEER_HER_MPDQN, THEIRS, TASK)
+    rows = []
+    for role in PEER_HER_ROLES:
+        run = side(results, role, EXPERIMENT, TASK)
+        versus_theirs = _difference(run, theirs)
+        verdict = "-" if versus_theirs is None else verdict_of(versus_theirs[1], versus_theirs[2])
+        versus_ours = None if role is PEER_HER_ROLES[0] else _difference(run, ours)
+        rows.append(DifferenceRow(role, run, versus_ours, versus_theirs, verdict))
+    return rows

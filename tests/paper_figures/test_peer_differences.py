@@ -1,0 +1,81 @@
+"""The experiment that locates a disagreement with the public HER-MPDQN code one difference at
+a time (paper_figures/verdicts/peer_differences.py): each run of peer_her against ours and
+against theirs by the comparison's rule, the section of peer.md and its CSV, and nothing of it
+in a store without those runs."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from benchmark import experiments, outside
+from paper_figures.data.load import load_results
+from paper_figures.data.roles import PEER_HER_ROLES
+from paper_figures.tables.peer_table import write_peer
+from paper_figures.verdicts.peer_comparison import AGREE, LOWER
+from paper_figures.verdicts.peer_differences import difference_rows
+from tests.helpers.synthetic_store import write_job
+
+ROOT = Path(__file__).resolve().parents[2]
+MOVING = "PAMDP/PeerMoving-v0"
+
+
+@pytest.fixture(scope="module")
+def theirs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("peer_her") / "results"
+    outside.import_runs(ROOT / "data" / "outside" / "her_mpdqn.csv", root)
+    return root
+
+
+def _run(root: Path, label: str, role: str, final: float) -> None:
+    """A peer_her run: final greedy success ``final - 0.01 (seed - 4.5)`` after 2000."""
+    write_job(
+        root, "peer_her", MOVING, label, list(range(10)),
+        success=lambda s, e: 0.0 if e < 2000 else round(final - 0.01 * (s - 4.5), 3),
+        episodes=2000, eval_every=500, algo="mpdqn", her=("future", 4, "store"), roles=[role],
+    )  # fmt: skip
+
+
+def test_the_roles_are_the_experiment_files_runs_in_order() -> None:
+    exp = experiments.load("peer_her")
+    assert [list(r.roles) for r in exp.runs] == [[role.name] for role in PEER_HER_ROLES]
+    hashes = {j.label: j.hash for j in exp.jobs()}
+    moving = {j.label: j.hash for j in experiments.load("peer_moving").jobs()}
+    assert hashes["ours"] == moving["HER-MP-DQN"]  # copied from peer_moving, not retrained
+    assert len(set(hashes.values())) == len(hashes)
+
+
+def test_each_run_against_ours_and_theirs(tmp_path: Path, theirs: Path) -> None:
+    root = tmp_path / "store"
+    shutil.copytree(theirs, root)
+    labels = [r.label for r in experiments.load("peer_her").runs]
+    finals = dict(zip(labels, (0.60, 0.62, 0.60, 0.81, 0.58, 0.80), strict=True))
+    for label, role in zip(labels, PEER_HER_ROLES, strict=True):
+        _run(root, label, role.name, finals[label])
+    rows = {r.role.name: r for r in difference_rows(load_results(root))}
+    assert list(rows) == [r.name for r in PEER_HER_ROLES]
+    assert rows["peer_her.ours"].verdict == LOWER and rows["peer_her.ours"].versus_ours is None
+    clamp = rows["peer_her.clamp"]
+    assert clamp.verdict == AGREE  # 0.81 against their 0.810
+    assert clamp.versus_ours is not None and clamp.versus_ours[1] > 0.15  # CI above 0
+    assert rows["peer_her.inverting"].verdict == LOWER
+    assert rows["peer_her.final_goal"].versus_ours[0] == pytest.approx(0.0, abs=1e-12)
+    out = write_peer(load_results(root), tmp_path / "tables")
+    assert {p.name for p in out} == {"peer.md", "peer.csv", "peer_differences.csv"}
+    md = (tmp_path / "tables" / "peer.md").read_text()
+    section = md.split("## Which difference matters (HER-MP-DQN, simple task)")[1]
+    assert "| TD clamp | ... with critic targets clamped to [-100, 0] |" in section
+    assert section.count("**agree**") == 2  # the clamp and all four
+    csv = pd.read_csv(tmp_path / "tables" / "peer_differences.csv")
+    assert list(csv["role"]) == [r.name for r in PEER_HER_ROLES]
+    assert csv.set_index("label").loc["TD clamp", "verdict"] == AGREE
+
+
+def test_no_section_without_the_experiments_runs(tmp_path: Path, theirs: Path) -> None:
+    out = write_peer(load_results(theirs), tmp_path)
+    assert {p.name for p in out} == {"peer.md", "peer.csv"}
+    assert "Which difference matters" not in (tmp_path / "peer.md").read_text()
+    assert difference_rows(load_results(theirs)) == []

@@ -80,9 +80,10 @@ def test_every_shipped_experiment_loads_and_expands() -> None:
         assert len({(j.env, j.label, tuple(j.seeds)) for j in jobs}) == len(jobs)
     fig3 = experiments.load("fig3")
     labels = {j.label: j for j in fig3.jobs()}
-    her = {"strategy": "future", "m": 4, "mode": "sample"}
+    defaults = {"terminal": "recompute", "final_goal": True}
+    her = {"strategy": "future", "m": 4, "mode": "sample", **defaults}
     assert labels["HER-PDQN"].config["algo_config"]["her"] == her
-    no_her = {"strategy": "none", "m": 0, "mode": "sample"}
+    no_her = {"strategy": "none", "m": 0, "mode": "sample", **defaults}
     assert labels["P-DQN"].config["algo_config"]["her"] == no_her
     assert labels["HER-PDQN"].config["algo_config"]["lr_critic"] == 1e-2  # the paper's
     assert sorted({j.config["loop"]["episodes"] for j in fig3.jobs()}) == [200, 1000]

@@ -13,6 +13,7 @@ policy (the floor), played through the one stepping loop (:func:`benchmark.episo
 from __future__ import annotations
 
 import csv
+import inspect
 import io
 import json
 from collections.abc import Sequence
@@ -37,16 +38,22 @@ POLICIES = ("scripted", "random")
 
 class ScriptedPolicy:
     """An env's scripted reference controller (its vector env's ``reference_action``, part of
-    the env contract and optional), as a loop policy."""
+    the env contract and optional), as a loop policy. The controller takes the mask of the
+    copies still in their episode (``reference_action(live)``, the navigation envs) or nothing
+    (``reference_action()``: Platform and the HER-MPDQN ports act on every copy's state, and
+    the loop ignores the actions of copies whose episode has ended)."""
 
     def __init__(self, env: SingleAgentEnvs) -> None:
         found = env.reference_policy()
         if found is None:
             raise ValueError(f"env {env.source.ref!r} has no scripted reference controller")
         self.reference_action = found
+        self.takes_live = bool(inspect.signature(found).parameters)
 
     def __call__(self, obs: Obs, live: np.ndarray) -> Action:
-        return Action(self.reference_action(live))
+        if self.takes_live:
+            return Action(self.reference_action(live))
+        return Action(self.reference_action())
 
 
 class RandomActions:
@@ -80,6 +87,8 @@ class RolloutResult:
     crash_rate: float
     mean_steps_to_goal: float
     """Mean episode length over the successful episodes (NaN if none)."""
+    mean_return: float
+    """Mean episode return (Platform's published measure)."""
 
 
 def _mean_steps(ep: Episodes) -> float:
@@ -89,7 +98,8 @@ def _mean_steps(ep: Episodes) -> float:
 def first_episodes(env_id: str, policy: str, episodes: int, seed: int = 0) -> RolloutResult:
     """One episode per copy of ``env_id`` (goals of env seeds ``seed .. seed + episodes -
     1``) with ``policy`` ``"scripted"`` or ``"random"`` (uniform random actions from
-    ``default_rng(seed)``): success, crash and steps to goal."""
+    ``default_rng(seed)``): success, crash, steps to goal and return. ValueError for
+    ``"scripted"`` on an env without a scripted controller."""
     if policy not in POLICIES:
         raise ValueError(f"policy={policy!r} is not allowed; choose one of {POLICIES}")
     env = SingleAgentEnvs(env_id, episodes, {})
@@ -106,6 +116,7 @@ def first_episodes(env_id: str, policy: str, episodes: int, seed: int = 0) -> Ro
         float(ep.success.mean()),
         float(ep.flags["crashed"].mean()),
         _mean_steps(ep),
+        float(ep.returns.mean()),
     )
 
 
@@ -181,16 +192,29 @@ def write_references(root: Path, goals: int = 100) -> Path:
 
 
 def reference_table(episodes: int, seed: int) -> str:
-    """The Markdown table of docs/envs.md: both policies' first episodes on every env."""
+    """The Markdown table of docs/envs.md: both policies' first episodes on every registered
+    env (an env without a scripted controller says so in its row)."""
     lines = [
-        "| env | policy | episodes | success | crash | mean steps to goal |",
-        "| --- | --- | ---: | ---: | ---: | ---: |",
+        "| env | policy | episodes | success | crash | mean return | mean steps to goal |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for env_id in envs.ENV_IDS:
+    for env_id in envs.all_env_ids():
         for policy in POLICIES:
+            if policy == "scripted" and not has_scripted(env_id):
+                lines.append(f"| `{env_id}` | scripted | - | no scripted controller | | | |")
+                continue
             r = first_episodes(env_id, policy, episodes, seed)
             lines.append(
                 f"| `{env_id}` | {policy} | {r.episodes} | {r.success_rate:.3f} | "
-                f"{r.crash_rate:.3f} | {r.mean_steps_to_goal:.1f} |"
+                f"{r.crash_rate:.3f} | {r.mean_return:.3f} | {r.mean_steps_to_goal:.1f} |"
             )
     return "\n".join(lines)
+
+
+def has_scripted(env_id: str) -> bool:
+    """Whether ``env_id``'s vector env has a scripted reference controller."""
+    env = SingleAgentEnvs(env_id, 1, {})
+    try:
+        return env.reference_policy() is not None
+    finally:
+        env.close()

@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 import envs
-from benchmark.references import first_episodes
+from benchmark.references import (
+    first_episodes,
+    has_scripted,
+    reference_table,
+    scripted_on_eval_goals,
+)
 from envs.dynamics import TURN
 from envs.scripted import ScriptedController
 
@@ -29,8 +34,33 @@ SCRIPTED_MIN_SUCCESS = {
 }
 
 
+# The other registered envs' controllers take no live mask (``reference_action()``): their
+# stated rates (docs/envs.md: Platform 1000 of 1000, the HER-MPDQN ports >= 0.95); Goal has
+# no controller.
+PLAIN_CONTROLLER_MIN_SUCCESS = {
+    "PAMDP/Platform-v0": 0.99,
+    "PAMDP/PeerMoving-v0": 0.95,
+    "PAMDP/PeerCatching-v0": 0.95,
+}
+
+
 def test_every_env_has_a_stated_rate() -> None:
     assert set(SCRIPTED_MIN_SUCCESS) == set(envs.ENV_IDS)
+    stated = {*SCRIPTED_MIN_SUCCESS, *PLAIN_CONTROLLER_MIN_SUCCESS, "PAMDP/Goal-v0"}
+    assert stated == set(envs.all_env_ids())
+    assert not has_scripted("PAMDP/Goal-v0")
+    assert "| `PAMDP/Goal-v0` | scripted | - | no scripted controller |" in reference_table(2, 0)
+
+
+@pytest.mark.parametrize("env_id", sorted(PLAIN_CONTROLLER_MIN_SUCCESS))
+def test_a_controller_without_the_live_mask_scores_through_the_reference_path(
+    env_id: str,
+) -> None:
+    """``benchmark references`` and ``benchmark rollouts`` (references.csv) call it too."""
+    minimum = PLAIN_CONTROLLER_MIN_SUCCESS[env_id]
+    assert first_episodes(env_id, "scripted", 100, seed=12345).success_rate >= minimum
+    on_eval = scripted_on_eval_goals(env_id, 50)
+    assert on_eval is not None and on_eval["success_rate"] >= minimum
 
 
 @pytest.mark.parametrize("env_id", sorted(SCRIPTED_MIN_SUCCESS))

@@ -19,7 +19,8 @@ from paper_figures.verdicts.published_comparison import (
 
 STANDARD_ENVS = ("PAMDP/Platform-v0", "PAMDP/Goal-v0")
 PUBLISHED_COLUMNS = [
-    "env", "algorithm", "metric", "env_steps", "source", "locator", "published_runs",
+    "env", "algorithm", "metric", "env_steps", "train_episodes", "source", "locator",
+    "published_runs",
     "published_mean", "published_std", "ours_seeds", "ours_mean", "ours_std", "ours_ci_low",
     "ours_ci_high", "ours_iqm", "ours_iqm_low", "ours_iqm_high", "verdict", "ours_missing",
 ]  # fmt: skip
@@ -79,7 +80,8 @@ def csv_rows(rows: Sequence[PublishedRow]) -> list[list[str]]:
                   fmt(o.ci[2], 4), *(fmt(x, 4) for x in o.iqm)]
         )  # fmt: skip
         out.append(
-            [p.env, p.algorithm, p.metric, _cell(p.env_steps), p.source, p.locator,
+            [p.env, p.algorithm, p.metric, _cell(p.env_steps), _cell(p.train_episodes),
+             p.source, p.locator,
              _cell(p.runs), repr(p.mean), _cell(p.std), *ours, r.verdict,
              o if isinstance(o, str) else ""]
         )  # fmt: skip

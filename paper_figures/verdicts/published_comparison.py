@@ -59,8 +59,10 @@ class Published:
     algorithm: str
     metric: str
     env_steps: int | None
-    """The budget in env steps per run, None where the source gives episodes (MP-DQN: 20,000
-    training episodes, its run scripts' default)."""
+    """The budget in env steps per run, None where the source gives episodes."""
+    train_episodes: int | None
+    """The budget in training episodes per run (MP-DQN: 20,000, its run scripts' default),
+    None where the source gives env steps."""
     runs: int | None
     mean: float
     std: float | None
@@ -73,6 +75,7 @@ def _entry(r: dict[str, str]) -> Published:
         return r[key] or None
 
     steps, runs, std = optional("env_steps"), optional("runs"), optional("std")
+    episodes = optional("train_episodes")
     return Published(
         source=r["source"],
         locator=r["locator"],
@@ -80,6 +83,7 @@ def _entry(r: dict[str, str]) -> Published:
         algorithm=r["algorithm"],
         metric=r["metric"],
         env_steps=None if steps is None else int(steps),
+        train_episodes=None if episodes is None else int(episodes),
         runs=None if runs is None else int(runs),
         mean=float(r["mean"]),
         std=None if std is None else float(std),
@@ -130,6 +134,24 @@ def final_values(ref: RunRef, metric: str) -> np.ndarray:
     return last[column].to_numpy(dtype=np.float64)
 
 
+def short_of_budget(ref: RunRef, entry: Published) -> str | None:
+    """Why ``ref`` gets no verdict against ``entry``: a seed trained fewer env steps or
+    episodes than the published budget (a shrunk run); None when every seed reached it."""
+    train = metrics.run_rows(ref.view.train, ref.env, ref.label)
+    per_seed = train.groupby("seed").agg(episodes=("episode", "size"), steps=("length", "sum"))
+    for budget, column, unit in (
+        (entry.env_steps, "steps", "env steps"),
+        (entry.train_episodes, "episodes", "training episodes"),
+    ):
+        if budget is not None and (per_seed.empty or per_seed[column].min() < budget):
+            least = int(per_seed[column].min()) if not per_seed.empty else 0
+            return (
+                f"{ref.name} trained {least:,} {unit} on its shortest seed, short of the "
+                f"published {budget:,}: no verdict"
+            )
+    return None
+
+
 def _ours(results: Results, entry: Published) -> Ours | str:
     role: Role | None = ROLE_OF.get(entry.algorithm)
     if role is None:
@@ -138,6 +160,9 @@ def _ours(results: Results, entry: Published) -> Ours | str:
     ref = None if experiment is None else role_run(results, role, experiment, entry.env)
     if ref is None:
         return f"no run with role '{role.name}' on {entry.env} in experiment {experiment}"
+    short = short_of_budget(ref, entry)
+    if short is not None:
+        return short
     values = final_values(ref, entry.metric)
     values = values[np.isfinite(values)]
     if values.size == 0:

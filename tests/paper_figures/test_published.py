@@ -31,6 +31,7 @@ def test_numbers_published_without_their_spread_keep_the_cells_empty() -> None:
     mpdqn = [e for e in read_published() if e.source.startswith("MP-DQN")]
     assert {(e.env, e.mean) for e in mpdqn} == {(PLATFORM, 0.987), (GOAL, 0.789)}
     assert all(e.std is None and e.runs is None and e.env_steps is None for e in mpdqn)
+    assert all(e.train_episodes == 20_000 for e in mpdqn)  # the run scripts' default
 
 
 def test_the_rule_at_its_thresholds() -> None:
@@ -44,10 +45,12 @@ def test_the_rule_at_its_thresholds() -> None:
     assert agrees(0.93, None, 0.80, 0.70, 0.93) and not agrees(0.93, None, 0.929, 0.929, 0.929)
 
 
-def ours(root: Path, value: float) -> None:
+def ours(root: Path, value: float, steps: int = 10_000) -> None:
+    """Our P-DQN on Platform, 20 episodes of ``steps`` env steps each (the synthetic train.csv's
+    length is -return): 200,000 per seed by default, HyAR's budget."""
     write_job(
         root, "standard_hyar", PLATFORM, "P-DQN", list(range(5)),
-        success=lambda s, e: 1.0 if e else 0.0, returns=lambda s, e: -1.0,
+        success=lambda s, e: 1.0 if e else 0.0, returns=lambda s, e: -float(steps),
         episodes=20, eval_every=10, her=None, roles=["standard.pdqn"],
     )  # fmt: skip
     # the synthetic eval.csv's mean_return is -100 (1 - success): set the final one to value
@@ -79,6 +82,17 @@ def test_table_rows(tmp_path: Path, value: float, verdict: str) -> None:
     assert "MP-DQN's own results table" in md
 
 
+def test_a_run_short_of_the_published_budget_gets_no_verdict(tmp_path: Path) -> None:
+    """A shrunk run (199,980 env steps per seed against HyAR's 200,000) is not judged."""
+    ours(tmp_path, 0.93, steps=9_999)
+    rows = published_rows(load_results(tmp_path))
+    pdqn = next(r for r in rows if r.published.env == PLATFORM and r.published.algorithm == "P-DQN")
+    assert pdqn.verdict == "-" and isinstance(pdqn.ours, str)
+    assert "trained 199,980 env steps on its shortest seed, short of the published 200,000" in (
+        pdqn.ours
+    )
+
+
 MPDQN_VERDICTS = [(0.789, "agrees"), (0.788, "disagrees: ours lower")]
 
 
@@ -90,8 +104,8 @@ def test_a_number_without_std_is_judged_by_our_ci_on_its_own_protocol(
     gives the CI [final, final], and no std widens it; a run of standard_hyar would not do."""
     write_job(
         tmp_path, "standard_mpdqn", GOAL, "MP-DQN", list(range(5)), algo="mpdqn",
-        success=lambda s, e: final if e == 20 else 0.0, episodes=20, eval_every=10, her=None,
-        roles=["standard.mpdqn"],
+        success=lambda s, e: final if e == 20_000 else 0.0, episodes=20_000, eval_every=10_000,
+        her=None, roles=["standard.mpdqn"],
     )  # fmt: skip
     rows = published_rows(load_results(tmp_path))
     (row,) = [

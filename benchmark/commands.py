@@ -239,9 +239,11 @@ def cmd_status(args: argparse.Namespace) -> int:
         counts = {k: sum(1 for _, s in states if s == k) for k in ("done", "running")}
         other = len(states) - counts["done"] - counts["running"]
         stale = store.stale_jobs(exp, [job for job, _ in states])
+        saved = sum(1 for job, s in states if s != "done" and store.has_checkpoint(job))
         print(
             f"{exp.name:<12} done {counts['done']:>3}  running {counts['running']:>3}  "
             f"missing {other:>3}  of {len(states)}"
+            + (f"  (checkpointed {saved}: they resume from it)" if saved else "")
             + (f"  (stale {len(stale)}: other code or config)" if stale else "")
         )
         if args.verbose:
@@ -249,7 +251,9 @@ def cmd_status(args: argparse.Namespace) -> int:
                 print(f"    stale       {folder.relative_to(store.root)}")
         if args.verbose:
             for job, state in states:
-                print(f"    {state:<11} {job.describe()}  {job.relpath()}")
+                saved = state != "done" and store.has_checkpoint(job)
+                note = "  (checkpoint: resumes from it)" if saved else ""
+                print(f"    {state:<11} {job.describe()}  {job.relpath()}{note}")
         if args.verify:
             for job, state in states:
                 problems = store.verify(job) if state == "done" else []

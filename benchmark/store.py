@@ -142,6 +142,10 @@ class ResultsStore:
     def is_done(self, job: Job) -> bool:
         return (self.job_dir(job) / "DONE").is_file()
 
+    def has_checkpoint(self, job: Job) -> bool:
+        """Whether the job's folder holds a checkpoint (an unfinished job resumes from it)."""
+        return (self.job_dir(job) / CHECKPOINT_FILE).is_file()
+
     def lock_owner(self, job: Job) -> dict[str, Any] | None:
         """The live owner of the job's lock, or None (no lock, or a stale one)."""
         info = self._read_lock(self.job_dir(job) / ".lock")

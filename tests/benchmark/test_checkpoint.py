@@ -206,6 +206,9 @@ def test_sigkill_then_resume_continues_from_the_checkpoint(tmp_path: Path) -> No
     finally:
         runner.wait(timeout=30)
     assert not list(killed.glob("runs/**/DONE")), "the job finished before the kill"
+    status = _cli("status", str(exp), "--results", str(killed), "-v")
+    assert "(checkpointed 1: they resume from it)" in status.stdout, status.stdout
+    assert "interrupted" in status.stdout and "(checkpoint: resumes from it)" in status.stdout
     resumed = _cli("run", str(exp), "--results", str(killed), "--no-progress")
     assert resumed.returncode == 0, resumed.stderr
     (folder,) = [p.parent for p in killed.glob("runs/**/DONE")]

@@ -13,6 +13,7 @@ from gymnasium.vector.utils import batch_space
 from envs.multi_uav import MultiUAVNavConfig, MultiUAVTask
 from envs.nav_config import make_config
 from envs.task import GoalEnvMethods, NavTask
+from envs.vector_reset import copies_to_reset
 
 
 class MultiUAVNavVectorEnv(GoalEnvMethods):
@@ -109,30 +110,9 @@ class MultiUAVNavVectorEnv(GoalEnvMethods):
         """Start an episode in every copy (or in the copies of ``options["reset_mask"]``,
         bool [num_envs]); returns the observations of every slot and an empty info."""
         n = self.num_envs
-        if seed is None:
-            seeds: list[int | None] = [None] * n
-        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
-            seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(
-                    f"seed must be None, an int or a list of {n} seeds; got a list of length "
-                    f"{len(seeds)}"
-                )
-        mask = np.ones(n, dtype=bool)
-        if options is not None and "reset_mask" in options:
-            mask = options["reset_mask"]
-            if not (isinstance(mask, np.ndarray) and mask.dtype == np.bool_ and mask.shape == (n,)):
-                raise ValueError(
-                    f"options['reset_mask'] must be a bool ndarray of shape ({n},), got {mask!r}"
-                )
-            if self._obs is None and not mask.all():
-                raise ValueError("the first reset must reset every env (reset_mask all True)")
-        idx = np.flatnonzero(mask)
-        for i in idx.tolist():
-            if seeds[i] is not None:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        idx = copies_to_reset(n, seed, options, self._obs is None, self._rngs)
+        mask = np.zeros(n, dtype=bool)
+        mask[idx] = True
         self._core.reset(idx, [self._rngs[i] for i in idx.tolist()])
         obs = self._core.observe()
         if self._obs is not None:  # copies not reset keep what they reported

@@ -175,6 +175,15 @@ def side(results: Results, role: Role, experiment: str, task: PeerTask) -> Side 
     return Side(ref, values, tuple(float(v) for v in iqm), converged_at(curve))  # type: ignore[arg-type]
 
 
+def difference(a: Side | str, b: Side | str) -> tuple[float, float, float] | None:
+    """``a - b``: the difference of the per-seed means with its 95% bootstrap CI (each side
+    resampled on its own), or None when either side is missing."""
+    if isinstance(a, str) or isinstance(b, str):
+        return None
+    d = stats.unpaired_difference_ci(a.values, b.values, metrics.rng(), metrics.REPS)
+    return (float(d[0]), float(d[1]), float(d[2]))
+
+
 def peer_rows(results: Results) -> list[PeerRow]:
     """One row per task and algorithm that either side has; [] without runs on the tasks."""
     rows = []
@@ -184,14 +193,9 @@ def peer_rows(results: Results) -> list[PeerRow]:
             ours = side(results, role, task.ours, task)
             if isinstance(theirs, str) and isinstance(ours, str):
                 continue
-            difference = None
-            verdict = "-"
-            if not isinstance(theirs, str) and not isinstance(ours, str):
-                difference = stats.unpaired_difference_ci(
-                    ours.values, theirs.values, metrics.rng(), metrics.REPS
-                )
-                verdict = verdict_of(difference[1], difference[2])
-            rows.append(PeerRow(task, role, name, theirs, ours, difference, verdict))
+            d = difference(ours, theirs)
+            verdict = "-" if d is None else verdict_of(d[1], d[2])
+            rows.append(PeerRow(task, role, name, theirs, ours, d, verdict))
     return rows
 
 

@@ -12,10 +12,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from paper_figures.data import metrics, stats
 from paper_figures.data.load import Results
 from paper_figures.data.roles import PEER_HER_MPDQN, PEER_HER_ROLES, Role
-from paper_figures.verdicts.peer_comparison import TASKS, THEIRS, Side, side, verdict_of
+from paper_figures.verdicts.peer_comparison import (
+    TASKS,
+    THEIRS,
+    Side,
+    difference,
+    side,
+    verdict_of,
+)
 
 EXPERIMENT = "peer_her"
 TASK = TASKS[0]
@@ -35,13 +41,6 @@ class DifferenceRow:
     """Against theirs, by the comparison's rule ("-" without both sides)."""
 
 
-def _difference(a: Side | str, b: Side | str) -> tuple[float, float, float] | None:
-    if isinstance(a, str) or isinstance(b, str):
-        return None
-    d = stats.unpaired_difference_ci(a.values, b.values, metrics.rng(), metrics.REPS)
-    return (float(d[0]), float(d[1]), float(d[2]))
-
-
 def difference_rows(results: Results) -> list[DifferenceRow]:
     """One row per run of ``peer_her`` in the store, in the file's order; [] without any."""
     if EXPERIMENT not in set(results.runs["experiment"]):
@@ -51,8 +50,8 @@ def difference_rows(results: Results) -> list[DifferenceRow]:
     rows = []
     for role in PEER_HER_ROLES:
         run = side(results, role, EXPERIMENT, TASK)
-        versus_theirs = _difference(run, theirs)
+        versus_theirs = difference(run, theirs)
         verdict = "-" if versus_theirs is None else verdict_of(versus_theirs[1], versus_theirs[2])
-        versus_ours = None if role is PEER_HER_ROLES[0] else _difference(run, ours)
+        versus_ours = None if role is PEER_HER_ROLES[0] else difference(run, ours)
         rows.append(DifferenceRow(role, run, versus_ours, versus_theirs, verdict))
     return rows

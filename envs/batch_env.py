@@ -26,6 +26,12 @@ from envs.vector_reset import copies_to_reset
 AUTORESET_MODES = tuple(m.value for m in AutoresetMode)
 
 
+def clip_float(v: float, low: float, high: float) -> float:
+    """``np.clip`` of one float (the same result for every non-NaN value): the scalar steps
+    of Platform and Goal clip with it."""
+    return high if v > high else (low if v < low else v)
+
+
 class HybridBatch:
     """``num`` copies of a hybrid-action env. Subclasses set the class attributes and write
     ``reset``, ``step`` and ``observe``.

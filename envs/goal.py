@@ -13,7 +13,7 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from envs.batch_env import BatchEnv, BatchVectorEnv, HybridBatch
+from envs.batch_env import BatchEnv, BatchVectorEnv, HybridBatch, clip_float
 
 # Constants of gym-goal (config.py:7-50), with its names. The field is x in [0, 20],
 # y in [-15, 15]; the goal line is x = 20.
@@ -270,7 +270,7 @@ def _player_kick_to(
         power = _length(ax, ay) / (power_w * BALL.power_rate)
         theta = math.atan2(ay, ax)
         # kick_towards(theta) = kick_ball(theta - orientation), aimed at orientation + that.
-        power = _clip(power, -MAX_POWER, MAX_POWER) * power_w
+        power = clip_float(power, -MAX_POWER, MAX_POWER) * power_w
         aim = ori[0] + (theta - ori[0])
         vel[2] = _accelerate(vel[2], power, aim, BALL, rng)
     elif abs(_norm_angle(ori[0] - to_ball)) < np.pi / 8:
@@ -316,9 +316,9 @@ def _accelerate(vel: Vec, power: float, theta: float, body: Body, rng: np.random
     noise_x = -rmax + (rmax - -rmax) * rng.random()
     noise_y = -rmax + (rmax - -rmax) * rng.random()
     a, top, speed = power * body.power_rate, body.accel_max, body.speed_max
-    vx = vel[0] + _clip(a * math.cos(theta) + noise_x, -top, top)
-    vy = vel[1] + _clip(a * math.sin(theta) + noise_y, -top, top)
-    return [_clip(vx, -speed, speed), _clip(vy, -speed, speed)]
+    vx = vel[0] + clip_float(a * math.cos(theta) + noise_x, -top, top)
+    vy = vel[1] + clip_float(a * math.sin(theta) + noise_y, -top, top)
+    return [clip_float(vx, -speed, speed), clip_float(vy, -speed, speed)]
 
 
 def _decollide(pos: list[Vec], vel: list[Vec], a: int, b: int) -> None:
@@ -340,11 +340,6 @@ def _decollide(pos: list[Vec], vel: list[Vec], a: int, b: int) -> None:
 def _length(x: float, y: float) -> float:
     """goal_env.norm: sqrt(x² + y²)."""
     return math.sqrt(x * x + y * y)
-
-
-def _clip(v: float, low: float, high: float) -> float:
-    """``np.clip`` of one float (the same result for every non-NaN value)."""
-    return high if v > high else (low if v < low else v)
 
 
 def _norm_angle(a: float) -> float:

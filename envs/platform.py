@@ -12,7 +12,7 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from envs.batch_env import BatchEnv, BatchVectorEnv, HybridBatch
+from envs.batch_env import BatchEnv, BatchVectorEnv, HybridBatch, clip_float
 
 # Constants of gym-platform (platform_env.py:24-76), with its names.
 PLATFORM_HEIGHT = 40.0
@@ -151,23 +151,23 @@ class PlatformBatch(HybridBatch):
                 # Player.jump_to (platform_env.py:532-542): a take-off towards param ahead.
                 dy0 = TAKEOFF_DY[k - 1]
                 flight = 2.0 * dy0 / GRAVITY + 1.0
-                dx0 = _clip(param / flight - vx, -MAX_DDX, MAX_DY - dy0)
+                dx0 = clip_float(param / flight - vx, -MAX_DDX, MAX_DY - dy0)
                 noise_x = -abs(0.0 + TAKEOFF_DEV * normal())
                 noise_y = -abs(0.0 + TAKEOFF_DEV * normal())
                 ax, ay = (dx0 + noise_x) / DT, (dy0 + noise_y) / DT
             # Player.accelerate (platform_env.py:510-517); vx never goes negative.
-            vx += _clip(ax, -MAX_DDX, MAX_DDX) * DT
-            vy += _clip(ay, -MAX_DDY, MAX_DDY) * DT
+            vx += clip_float(ax, -MAX_DDX, MAX_DDX) * DT
+            vy += clip_float(ay, -MAX_DDY, MAX_DDY) * DT
             vx -= abs(0.0 + NOISE_STD * normal())
-            vx = _clip(vx, -MAX_DX, MAX_DX)
-            vy = _clip(vy, -MAX_DY, MAX_DY)
+            vx = clip_float(vx, -MAX_DX, MAX_DX)
+            vy = clip_float(vy, -MAX_DY, MAX_DY)
             if vx < 0.0:
                 vx = 0.0
             if on:
-                vx = _clip(vx, 0.0, MAX_DX_ON)
+                vx = clip_float(vx, 0.0, MAX_DX_ON)
             # Only the enemy of the player's half moves (chosen before the player moves).
             j = 1 if x > _PX[1] else 0
-            x = _clip(x + vx * DT, 0.0, RIGHT_BOUND)
+            x = clip_float(x + vx * DT, 0.0, RIGHT_BOUND)
             y += vy * DT
             vx *= VELOCITY_DECAY
             enemy_x[j], enemy_dx[j] = _move_enemy(j, enemy_x[j], enemy_dx[j], normal())
@@ -270,11 +270,6 @@ REF_RUN_GAIN = 10.0
 """A run from standing with parameter p covers about 10 p px (p <= 3.5)."""
 
 
-def _clip(v: float, low: float, high: float) -> float:
-    """``np.clip`` of one float (the same result for every non-NaN value)."""
-    return high if v > high else (low if v < low else v)
-
-
 def _on_platforms(x: float, y: float) -> bool:
     """Standing on a platform, i.e. above it with y exactly at its top
     (platform_env.py:582-589); only a landing or the start put y there."""
@@ -309,8 +304,8 @@ def _move_enemy(j: int, ex: float, edx: float, z: float) -> tuple[float, float]:
     # At either end (strict bounds) it turns round; it starts at the right end.
     if not left < ex < right:
         edx = edx * -1
-    edx = _clip(edx + (0.0 + NOISE_STD * z), -ENEMY_SPEED, ENEMY_SPEED)
-    return _clip(ex + edx * DT, left, right), edx
+    edx = clip_float(edx + (0.0 + NOISE_STD * z), -ENEMY_SPEED, ENEMY_SPEED)
+    return clip_float(ex + edx * DT, left, right), edx
 
 
 class PlatformEnv(BatchEnv):

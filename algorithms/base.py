@@ -240,6 +240,10 @@ class OffPolicyConfig:
     td_target_range: tuple[float, float] | None = None
     """Clamp every critic target to ``[low, high]`` (learning units, after ``reward_scale``;
     HER-MPDQN's HER agents: [-100, 0]); None: no clamp."""
+    bootstrap_crashes: bool = False
+    """True: a crash (``info["crashed"]``) still ends the episode, but the critic target
+    bootstraps through it, ``r + gamma max Q'``, as through a time limit (HER-MPDQN's
+    simple-task scripts store only successes as terminal); False: a crash is terminal."""
 
     def __post_init__(self) -> None:
         for name in ("lr_critic", "lr_actor", "tau", "noise_std", "grad_clip"):
@@ -271,7 +275,7 @@ class OffPolicyConfig:
         warmup = self.warmup_episodes
         if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
             raise ValueError(f"warmup_episodes must be an integer >= 0, got {warmup!r}")
-        for name in ("inverting_gradients", "epsilon_uniform_params"):
+        for name in ("inverting_gradients", "epsilon_uniform_params", "bootstrap_crashes"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
         if not (0.0 <= self.epsilon_end <= self.epsilon_start <= 1.0):

@@ -453,6 +453,8 @@ class OffPolicyAgent:
         b = self.replay.sample_steps(steps, self.cfg.batch_size, self._replay_rngs)
         scale = self.cfg.reward_scale
         reward = b.reward if scale == 1.0 else b.reward * np.float32(scale)
+        # bootstrap_crashes: a crash ends the episode without being terminal for the target.
+        terminated = b.terminated * ~b.crashed if self.cfg.bootstrap_crashes else b.terminated
         fields = {
             "obs": self._tensor(b.observation),
             "goal": self._tensor(self.inputs.goal(b.desired_goal)),
@@ -460,7 +462,7 @@ class OffPolicyAgent:
             "x": self._tensor(b.x),
             "reward": self._tensor(reward),
             "next_obs": self._tensor(b.next_observation),
-            "terminated": self._tensor(b.terminated),
+            "terminated": self._tensor(terminated),
             "aux": None if b.aux is None else self._tensor(b.aux),
         }
         return [

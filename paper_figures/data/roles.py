@@ -72,7 +72,8 @@ PEER_HER_ROLES = (
     Role("peer_her.final_goal", "peer_her", "... with future goals that skip the final state"),
     Role("peer_her.clamp", "peer_her", "... with critic targets clamped to [-100, 0]"),
     Role("peer_her.inverting", "peer_her", "... with inverting gradients instead of tanh"),
-    Role("peer_her.all", "peer_her", "... with all four of the public code's choices"),
+    Role("peer_her.crash", "peer_her", "... with critic targets bootstrapped through crashes"),
+    Role("peer_her.all", "peer_her", "... with all five of the public code's choices"),
 )
 """The runs of the experiment that locates a disagreement with the public code on its simple
 task, one difference at a time (:mod:`paper_figures.verdicts.peer_differences`)."""

@@ -146,7 +146,7 @@ def differences_markdown(rows: Sequence[DifferenceRow]) -> str:
     ]
     notes = (
         "Experiment peer_her: our HER-MP-DQN on the simple task at peer_moving's budget and "
-        "settings, with one of the public code's choices at a time, then all four "
+        "settings, with one of the public code's choices at a time, then all five "
         "(benchmark/experiments/peer_her.toml says how each is read from its code). Measure, "
         "intervals and the verdict against theirs (its HER-MP-DQN, 7 seeds) as in the table "
         "above; run - ours is the same unpaired difference of per-seed means against the "

@@ -1,6 +1,6 @@
 """Which difference from the public HER + P-DQN code matters on its simple task: experiment
 ``peer_her`` trains our HER-MP-DQN on ``PAMDP/PeerMoving-v0`` with one of that code's choices
-at a time (then all four), and each run is set beside ours (the same job as peer_moving's
+at a time (then all five), and each run is set beside ours (the same job as peer_moving's
 HER-MP-DQN) and beside theirs (its committed HER-MP-DQN results), by the comparison's own
 measure and rule (:mod:`paper_figures.verdicts.peer_comparison`): the final greedy success,
 the difference of the per-seed means with its 95% bootstrap CI, agree when it covers 0.

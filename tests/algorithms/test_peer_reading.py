@@ -1,10 +1,14 @@
 """The public HER-MPDQN code's reading of HER and its TD-target clamp, as options that each
 change one thing (algorithms/her.py, ``OffPolicyConfig.td_target_range``): relabelled copies
 that keep the real termination, future goals that never take the final state (and no copies
-of an episode's last transition), and critic targets clamped to a range. The defaults are
-left as they were (the golden tests hold the numbers)."""
+of an episode's last transition), critic targets clamped to a range, and critic targets
+bootstrapped through a crash (``OffPolicyConfig.bootstrap_crashes``). The defaults are left as
+they were (the golden tests hold the numbers)."""
 
 from __future__ import annotations
+
+import copy
+import dataclasses
 
 import numpy as np
 import pytest
@@ -12,8 +16,11 @@ import torch
 
 from algorithms.base import OffPolicyConfig
 from algorithms.her import HERConfig
+from algorithms.mpdqn import MPDQN
 from algorithms.off_policy import TrainBatch
 from algorithms.pdqn import PDQN
+from benchmark.batched import SingleAgentEnvs
+from benchmark.episodes import AgentPolicy, play
 from tests.algorithms.test_replay import (
     decode,
     get_env,
@@ -143,3 +150,49 @@ def test_td_target_range_clamps_the_critic_target(q_next: float, expected: float
 def test_td_target_range_must_be_an_increasing_pair(bad: tuple) -> None:
     with pytest.raises(ValueError, match="td_target_range must be two finite numbers"):
         OffPolicyConfig(td_target_range=bad)
+
+
+# ---------------------------------------------------------------------------- crashes
+def _explored_peer_moving(her: str) -> MPDQN:
+    """An MP-DQN population of 2 on PeerMoving-v0 that has stored 8 uniformly random
+    episodes each (random accelerations leave the field within a few dozen steps)."""
+    env = SingleAgentEnvs("PAMDP/PeerMoving-v0", 2, {})
+    obs_space, act_space = env.spaces()
+    config = OffPolicyConfig(
+        hidden=(16, 16), batch_size=256, buffer_size=20_000, her=HERConfig.parse(her),
+        epsilon_start=1.0, epsilon_end=1.0,
+    )  # fmt: skip
+    agent = MPDQN(obs_space, act_space, config, [0, 1], goal_fns=env.goal_functions())
+    for e in range(8):
+        policy = AgentPolicy(agent, env, explore=True)
+        episode = play(env, policy, [10 * e, 10 * e + 1], record_members=2)
+        agent.store_episode(episode.transitions)
+    return agent
+
+
+@pytest.mark.parametrize("her", ["none", "future:4@store", "future:4@store,terminal=keep"])
+def test_bootstrap_crashes_drops_only_the_crashes_termination(her: str) -> None:
+    """The same minibatches with and without the option: only ``terminated`` differs, and
+    exactly on the crashed rows, whose flag it clears (relabelled copies included)."""
+    agent = _explored_peer_moving(her)
+    bootstrapping, raw = copy.deepcopy(agent), copy.deepcopy(agent)
+    bootstrapping.cfg = dataclasses.replace(agent.cfg, bootstrap_crashes=True)
+    plain, boot = agent.sample_steps(2), bootstrapping.sample_steps(2)
+    rows = raw.replay.sample_steps(2, agent.cfg.batch_size, raw._replay_rngs)
+    crashed = torch.as_tensor(rows.crashed)
+    assert crashed.any()  # the random episodes did leave the field
+    for u, (a, b) in enumerate(zip(plain, boot, strict=True)):
+        for name in a._fields:
+            if name != "terminated" and getattr(a, name) is not None:
+                assert torch.equal(getattr(a, name), getattr(b, name)), name
+        assert torch.equal(a.terminated, torch.as_tensor(rows.terminated[u]))
+        assert a.terminated[crashed[u]].eq(1.0).all()  # a crash ends the episode: terminal
+        assert torch.equal(b.terminated, a.terminated * ~crashed[u])
+    if her != "none":
+        relabelled_crash = torch.as_tensor(rows.relabelled) & crashed
+        assert relabelled_crash.any()
+
+
+def test_bootstrap_crashes_must_be_a_bool() -> None:
+    with pytest.raises(ValueError, match="bootstrap_crashes must be true or false, got 'yes'"):
+        OffPolicyConfig(bootstrap_crashes="yes")

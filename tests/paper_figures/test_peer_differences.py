@@ -52,7 +52,7 @@ def test_each_run_against_ours_and_theirs(tmp_path: Path, theirs: Path) -> None:
     root = tmp_path / "store"
     shutil.copytree(theirs, root)
     labels = [r.label for r in experiments.load("peer_her").runs]
-    finals = dict(zip(labels, (0.60, 0.62, 0.60, 0.81, 0.58, 0.80), strict=True))
+    finals = dict(zip(labels, (0.60, 0.62, 0.60, 0.81, 0.58, 0.79, 0.80), strict=True))
     for label, role in zip(labels, PEER_HER_ROLES, strict=True):
         _run(root, label, role.name, finals[label])
     rows = {r.role.name: r for r in difference_rows(load_results(root))}
@@ -62,13 +62,14 @@ def test_each_run_against_ours_and_theirs(tmp_path: Path, theirs: Path) -> None:
     assert clamp.verdict == AGREE  # 0.81 against their 0.810
     assert clamp.versus_ours is not None and clamp.versus_ours[1] > 0.15  # CI above 0
     assert rows["peer_her.inverting"].verdict == LOWER
+    assert rows["peer_her.crash"].verdict == AGREE  # 0.79 against their 0.810
     assert rows["peer_her.final_goal"].versus_ours[0] == pytest.approx(0.0, abs=1e-12)
     out = write_peer(load_results(root), tmp_path / "tables")
     assert {p.name for p in out} == {"peer.md", "peer.csv", "peer_differences.csv"}
     md = (tmp_path / "tables" / "peer.md").read_text()
     section = md.split("## Which difference matters (HER-MP-DQN, simple task)")[1]
     assert "| TD clamp | ... with critic targets clamped to [-100, 0] |" in section
-    assert section.count("**agree**") == 2  # the clamp and all four
+    assert section.count("**agree**") == 3  # the clamp, the crashes and all five
     csv = pd.read_csv(tmp_path / "tables" / "peer_differences.csv")
     assert list(csv["role"]) == [r.name for r in PEER_HER_ROLES]
     assert csv.set_index("label").loc["TD clamp", "verdict"] == AGREE

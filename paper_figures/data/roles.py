@@ -77,6 +77,11 @@ PEER_HER_ROLES = (
 )
 """The runs of the experiment that locates a disagreement with the public code on its simple
 task, one difference at a time (:mod:`paper_figures.verdicts.peer_differences`)."""
+PEER_HER_PDQN_ROLES = (
+    Role("peer_her.pdqn_ours", "peer_her", "our HER-PDQN on the simple task (peer_moving's)"),
+    Role("peer_her.pdqn_crash", "peer_her", "... with critic targets bootstrapped through crashes"),
+)
+"""The same experiment's check on HER-PDQN of the difference that matters for HER-MP-DQN."""
 STANDARD_PDQN = Role("standard.pdqn", "", "P-DQN on Platform or Goal")
 STANDARD_MPDQN = Role("standard.mpdqn", "", "MP-DQN on Platform or Goal")
 STANDARD_PADDPG = Role("standard.paddpg", "", "PA-DDPG on Platform or Goal")
@@ -108,6 +113,7 @@ ROLES: tuple[Role, ...] = (
     AGGREGATE_REFERENCE,
     *PEER_ROLES,
     *PEER_HER_ROLES,
+    *PEER_HER_PDQN_ROLES,
     *STANDARD_ROLES,
     *COMPARE_ROLES,
 )

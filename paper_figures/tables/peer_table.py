@@ -22,7 +22,12 @@ from paper_figures.verdicts.peer_comparison import (
     has_peer_runs,
     peer_rows,
 )
-from paper_figures.verdicts.peer_differences import DifferenceRow, difference_rows
+from paper_figures.verdicts.peer_differences import (
+    GROUPS,
+    DifferenceGroup,
+    DifferenceRow,
+    difference_rows,
+)
 
 PEER_COLUMNS = [
     "task", "env", "algorithm", "measure", "theirs_seeds", "theirs_mean", "theirs_iqm",
@@ -131,8 +136,8 @@ DIFFERENCES_COLUMNS = [
 ]  # fmt: skip
 
 
-def differences_markdown(rows: Sequence[DifferenceRow]) -> str:
-    """The section of peer.md that locates a disagreement, one difference at a time."""
+def differences_markdown(rows: Sequence[DifferenceRow], group: DifferenceGroup = GROUPS[0]) -> str:
+    """A section of peer.md that locates a disagreement, one difference at a time."""
     table = [
         [
             r.run.ref.label if not isinstance(r.run, str) else r.role.name,
@@ -144,17 +149,21 @@ def differences_markdown(rows: Sequence[DifferenceRow]) -> str:
         ]
         for r in rows
     ]
+    what = (
+        "with one of the public code's choices at a time, then all five"
+        if group is GROUPS[0]
+        else "with the choices that the HER-MP-DQN runs above single out"
+    )
     notes = (
-        "Experiment peer_her: our HER-MP-DQN on the simple task at peer_moving's budget and "
-        "settings, with one of the public code's choices at a time, then all five "
-        "(benchmark/experiments/peer_her.toml says how each is read from its code). Measure, "
-        "intervals and the verdict against theirs (its HER-MP-DQN, 7 seeds) as in the table "
-        "above; run - ours is the same unpaired difference of per-seed means against the "
-        "first row. A choice explains the gap when its run agrees with theirs and ours does "
-        "not."
+        f"Experiment peer_her: our {group.algorithm} on the simple task at peer_moving's "
+        f"budget and settings, {what} (benchmark/experiments/peer_her.toml says how each is "
+        "read from its code). Measure, intervals and the verdict against theirs (its "
+        f"{group.algorithm}, 7 seeds) as in the table above; run - ours is the same unpaired "
+        "difference of per-seed means against the first row. A choice explains the gap when "
+        "its run agrees with theirs and ours does not."
     )
     return (
-        "## Which difference matters (HER-MP-DQN, simple task)\n\n"
+        f"## Which difference matters ({group.algorithm}, simple task)\n\n"
         + markdown_table(DIFFERENCES_HEADER, table)
         + "\n"
         + notes
@@ -184,9 +193,13 @@ def write_peer(results: Results, out_dir: Path) -> list[Path]:
         peer_markdown(rows) if rows else NO_PEER + "\n"
     )
     written = [write_text(out_dir / "peer.csv", csv_text(PEER_COLUMNS, csv_rows(rows)))]
-    differences = difference_rows(results)
+    differences: list[DifferenceRow] = []
+    for group in GROUPS:
+        rows_of_group = difference_rows(results, group)
+        if rows_of_group:
+            md += "\n" + differences_markdown(rows_of_group, group)
+            differences += rows_of_group
     if differences:
-        md += "\n" + differences_markdown(differences)
         csv = csv_text(DIFFERENCES_COLUMNS, differences_csv(differences))
         written.append(write_text(out_dir / "peer_differences.csv", csv))
     return [write_text(out_dir / "peer.md", md), *written]

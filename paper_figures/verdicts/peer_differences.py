@@ -3,7 +3,9 @@
 at a time (then all five), and each run is set beside ours (the same job as peer_moving's
 HER-MP-DQN) and beside theirs (its committed HER-MP-DQN results), by the comparison's own
 measure and rule (:mod:`paper_figures.verdicts.peer_comparison`): the final greedy success,
-the difference of the per-seed means with its 95% bootstrap CI, agree when it covers 0.
+the difference of the per-seed means with its 95% bootstrap CI, agree when it covers 0. A
+second group checks one of the choices on HER-PDQN, against peer_moving's HER-PDQN and their
+HER-PDQN (:data:`GROUPS`).
 
 A difference *explains* the gap to theirs when its run agrees with theirs while ours does
 not; the table states both verdicts and leaves that reading to them."""
@@ -13,7 +15,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from paper_figures.data.load import Results
-from paper_figures.data.roles import PEER_HER_MPDQN, PEER_HER_ROLES, Role
+from paper_figures.data.roles import (
+    PEER_HER_MPDQN,
+    PEER_HER_PDQN,
+    PEER_HER_PDQN_ROLES,
+    PEER_HER_ROLES,
+    Role,
+)
 from paper_figures.verdicts.peer_comparison import (
     TASKS,
     THEIRS,
@@ -41,17 +49,37 @@ class DifferenceRow:
     """Against theirs, by the comparison's rule ("-" without both sides)."""
 
 
-def difference_rows(results: Results) -> list[DifferenceRow]:
-    """One row per run of ``peer_her`` in the store, in the file's order; [] without any."""
-    if EXPERIMENT not in set(results.runs["experiment"]):
+@dataclass(frozen=True)
+class DifferenceGroup:
+    algorithm: str
+    theirs: Role
+    """Their runs of this algorithm (experiment peer_results)."""
+    roles: tuple[Role, ...]
+    """Ours first (the copied peer_moving job), then each change from it."""
+
+
+GROUPS = (
+    DifferenceGroup("HER-MP-DQN", PEER_HER_MPDQN, PEER_HER_ROLES),
+    DifferenceGroup("HER-PDQN", PEER_HER_PDQN, PEER_HER_PDQN_ROLES),
+)
+"""The sections of peer.md's last part: the full search on HER-MP-DQN (the public code's best
+algorithm on this task), then its finding checked on HER-PDQN."""
+
+
+def difference_rows(results: Results, group: DifferenceGroup = GROUPS[0]) -> list[DifferenceRow]:
+    """One row per run of ``group`` in ``peer_her``, in the file's order, a missing run named
+    as such; [] when the store has none of the group's runs."""
+    if not (results.runs["experiment"] == EXPERIMENT).any():
         return []
-    ours = side(results, PEER_HER_ROLES[0], EXPERIMENT, TASK)
-    theirs = side(results, PEER_HER_MPDQN, THEIRS, TASK)
+    sides = {role: side(results, role, EXPERIMENT, TASK) for role in group.roles}
+    if all(isinstance(s, str) for s in sides.values()):
+        return []
+    ours = sides[group.roles[0]]
+    theirs = side(results, group.theirs, THEIRS, TASK)
     rows = []
-    for role in PEER_HER_ROLES:
-        run = side(results, role, EXPERIMENT, TASK)
+    for role, run in sides.items():
         versus_theirs = difference(run, theirs)
         verdict = "-" if versus_theirs is None else verdict_of(versus_theirs[1], versus_theirs[2])
-        versus_ours = None if role is PEER_HER_ROLES[0] else difference(run, ours)
+        versus_ours = None if role is group.roles[0] else difference(run, ours)
         rows.append(DifferenceRow(role, run, versus_ours, versus_theirs, verdict))
     return rows

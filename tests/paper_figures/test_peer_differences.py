@@ -13,10 +13,10 @@ import pytest
 
 from benchmark import experiments, outside
 from paper_figures.data.load import load_results
-from paper_figures.data.roles import PEER_HER_ROLES
+from paper_figures.data.roles import PEER_HER_PDQN_ROLES, PEER_HER_ROLES
 from paper_figures.tables.peer_table import write_peer
 from paper_figures.verdicts.peer_comparison import AGREE, LOWER
-from paper_figures.verdicts.peer_differences import difference_rows
+from paper_figures.verdicts.peer_differences import GROUPS, difference_rows
 from tests.helpers.synthetic_store import write_job
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,17 +41,19 @@ def _run(root: Path, label: str, role: str, final: float) -> None:
 
 def test_the_roles_are_the_experiment_files_runs_in_order() -> None:
     exp = experiments.load("peer_her")
-    assert [list(r.roles) for r in exp.runs] == [[role.name] for role in PEER_HER_ROLES]
+    roles = [*PEER_HER_ROLES, *PEER_HER_PDQN_ROLES]
+    assert [list(r.roles) for r in exp.runs] == [[role.name] for role in roles]
     hashes = {j.label: j.hash for j in exp.jobs()}
     moving = {j.label: j.hash for j in experiments.load("peer_moving").jobs()}
     assert hashes["ours"] == moving["HER-MP-DQN"]  # copied from peer_moving, not retrained
+    assert hashes["HER-PDQN"] == moving["HER-PDQN"]
     assert len(set(hashes.values())) == len(hashes)
 
 
 def test_each_run_against_ours_and_theirs(tmp_path: Path, theirs: Path) -> None:
     root = tmp_path / "store"
     shutil.copytree(theirs, root)
-    labels = [r.label for r in experiments.load("peer_her").runs]
+    labels = [r.label for r in experiments.load("peer_her").runs][: len(PEER_HER_ROLES)]
     finals = dict(zip(labels, (0.60, 0.62, 0.60, 0.81, 0.58, 0.79, 0.80), strict=True))
     for label, role in zip(labels, PEER_HER_ROLES, strict=True):
         _run(root, label, role.name, finals[label])
@@ -73,6 +75,27 @@ def test_each_run_against_ours_and_theirs(tmp_path: Path, theirs: Path) -> None:
     csv = pd.read_csv(tmp_path / "tables" / "peer_differences.csv")
     assert list(csv["role"]) == [r.name for r in PEER_HER_ROLES]
     assert csv.set_index("label").loc["TD clamp", "verdict"] == AGREE
+    assert "(HER-PDQN, simple task)" not in md  # none of its runs in this store
+    assert difference_rows(load_results(root), GROUPS[1]) == []
+
+
+def test_the_her_pdqn_check_is_against_their_her_pdqn(tmp_path: Path, theirs: Path) -> None:
+    """Their HER-PDQN's final greedy success is 0.717 (7 seeds): a run at 0.72 agrees, ours at
+    0.08 does not; the HER-MP-DQN section, none of whose runs is in the store, is left out."""
+    root = tmp_path / "store"
+    shutil.copytree(theirs, root)
+    labels = [r.label for r in experiments.load("peer_her").runs][len(PEER_HER_ROLES) :]
+    for label, role, final in zip(labels, PEER_HER_PDQN_ROLES, (0.08, 0.72), strict=True):
+        _run(root, label, role.name, final)
+    rows = {r.role.name: r for r in difference_rows(load_results(root), GROUPS[1])}
+    assert list(rows) == [r.name for r in PEER_HER_PDQN_ROLES]
+    assert rows["peer_her.pdqn_ours"].verdict == LOWER
+    crash = rows["peer_her.pdqn_crash"]
+    assert crash.verdict == AGREE and crash.versus_ours[0] == pytest.approx(0.64, abs=1e-9)
+    assert difference_rows(load_results(root), GROUPS[0]) == []
+    md = write_peer(load_results(root), tmp_path / "tables")[0].read_text()
+    assert "## Which difference matters (HER-PDQN, simple task)" in md
+    assert "(its HER-PDQN, 7 seeds)" in md and "(HER-MP-DQN, simple task)" not in md
 
 
 def test_no_section_without_the_experiments_runs(tmp_path: Path, theirs: Path) -> None:

@@ -69,8 +69,6 @@ algorithm on this task), then its finding checked on HER-PDQN."""
 def difference_rows(results: Results, group: DifferenceGroup = GROUPS[0]) -> list[DifferenceRow]:
     """One row per run of ``group`` in ``peer_her``, in the file's order, a missing run named
     as such; [] when the store has none of the group's runs."""
-    if not (results.runs["experiment"] == EXPERIMENT).any():
-        return []
     sides = {role: side(results, role, EXPERIMENT, TASK) for role in group.roles}
     if all(isinstance(s, str) for s in sides.values()):
         return []

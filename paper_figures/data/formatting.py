@@ -28,6 +28,14 @@ def fmt(x: float, decimals: int, missing: str = "n/a") -> str:
     return text
 
 
+def fmt_difference(d: tuple[float, float, float] | None) -> str:
+    """A difference and its CI, ``(point, low, high)``, as ``+0.123 [0.050, 0.200]``; "-"
+    for None."""
+    if d is None:
+        return "-"
+    return f"{'+' if d[0] >= 0 else ''}{fmt(d[0], 3)} [{fmt(d[1], 3)}, {fmt(d[2], 3)}]"
+
+
 def fmt_episode(x: float) -> str:
     """A training episode as an integer, :data:`NOT_REACHED` if infinite or NaN."""
     return NOT_REACHED if not math.isfinite(x) else str(int(x))

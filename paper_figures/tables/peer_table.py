@@ -10,7 +10,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from paper_figures.data import metrics
-from paper_figures.data.formatting import csv_text, fmt, fmt_episode, markdown_table, write_text
+from paper_figures.data.formatting import (
+    csv_text,
+    fmt,
+    fmt_difference,
+    fmt_episode,
+    markdown_table,
+    write_text,
+)
 from paper_figures.data.load import Results
 from paper_figures.verdicts.peer_comparison import (
     CONVERGE_FRACTION,
@@ -26,7 +33,9 @@ from paper_figures.verdicts.peer_differences import (
     GROUPS,
     DifferenceGroup,
     DifferenceRow,
+    describe,
     difference_rows,
+    finding,
 )
 
 PEER_COLUMNS = [
@@ -58,13 +67,6 @@ def _side_cells(s: Side | str) -> str:
     return f"{s.values.size}, {fmt(s.mean, 3)}, {fmt(s.iqm[0], 3)} [{fmt(lo, 3)}, {fmt(hi, 3)}]"
 
 
-def _signed(d: tuple[float, float, float] | None) -> str:
-    """``+0.123 [0.050, 0.200]``, or "-" without a difference."""
-    if d is None:
-        return "-"
-    return f"{'+' if d[0] >= 0 else ''}{fmt(d[0], 3)} [{fmt(d[1], 3)}, {fmt(d[2], 3)}]"
-
-
 def _converged(s: Side | str) -> str:
     return "-" if isinstance(s, str) else fmt_episode(s.converged)
 
@@ -76,7 +78,7 @@ def display_rows(rows: Sequence[PeerRow]) -> list[list[str]]:
             r.name,
             _side_cells(r.theirs),
             _side_cells(r.ours),
-            _signed(r.difference),
+            fmt_difference(r.difference),
             f"**{r.verdict}**" if r.verdict != "-" else "-",
             f"{_converged(r.theirs)} / {_converged(r.ours)}",
         ]
@@ -143,8 +145,8 @@ def differences_markdown(rows: Sequence[DifferenceRow], group: DifferenceGroup =
             r.run.ref.label if not isinstance(r.run, str) else r.role.name,
             r.role.what,
             _side_cells(r.run),
-            _signed(r.versus_ours),
-            _signed(r.versus_theirs),
+            fmt_difference(r.versus_ours),
+            fmt_difference(r.versus_theirs),
             f"**{r.verdict}**" if r.verdict != "-" else "-",
         ]
         for r in rows
@@ -162,6 +164,9 @@ def differences_markdown(rows: Sequence[DifferenceRow], group: DifferenceGroup =
         "difference of per-seed means against the first row. A choice explains the gap when "
         "its run agrees with theirs and ours does not."
     )
+    found = finding(list(rows), group)
+    if found is not None:
+        notes += f" Here, {describe(found)}."
     return (
         f"## Which difference matters ({group.algorithm}, simple task)\n\n"
         + markdown_table(DIFFERENCES_HEADER, table)

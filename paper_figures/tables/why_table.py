@@ -18,6 +18,7 @@ from paper_figures.verdicts.ablation_runs import AblationRow
 from paper_figures.verdicts.claim_2 import CLAIM_2, LIMIT_NOTE
 from paper_figures.verdicts.claim_3 import CLAIM_3, retention
 from paper_figures.verdicts.claims import STATEMENTS
+from paper_figures.verdicts.peer_differences import GROUPS, describe, difference_rows, finding
 from paper_figures.verdicts.readings import READINGS, RELABELLED_SHARE
 from paper_figures.verdicts.records import NOT_EVALUATED, Claim, Verdict, Where
 
@@ -52,6 +53,64 @@ def _where_line(rows: Sequence[Claim]) -> list[str]:
         verdicts = sorted({str(c.verdict) for c in here}, key=lambda v: (v == "no data", v))
         parts.append(f"{w}: {' / '.join(verdicts)}")
     return [f"- Where the evidence is: {'; '.join(parts)}."]
+
+
+def _together(rows: Sequence[Claim]) -> list[str]:
+    """What the places say together, for each measure of a claim on HER-MPDQN's task with our
+    code: the same code on two tasks (the paper's, at the same reading), then the same task
+    with two codes (its results)."""
+    lines = []
+    for ours in (c for c in rows if c.where == Where.PEER_OURS and c.has_data):
+        paper = [
+            c
+            for c in rows
+            if c.where == Where.PAPER_ENV
+            and (c.reading, c.measure) == (ours.reading, ours.measure)
+            and c.has_data
+        ]
+        theirs = [
+            c
+            for c in rows
+            if c.where == Where.PEER_THEIRS and c.measure == ours.measure and c.has_data
+        ]
+        parts = []
+        if paper:
+            p = paper[0]
+            parts.append(
+                f"our code gives '{ours.verdict}' on both tasks"
+                if p.verdict == ours.verdict
+                else f"our code gives '{p.verdict}' on the paper's task and '{ours.verdict}' on "
+                "HER-MPDQN's: the task (with its budget) changes the verdict"
+            )
+        if not theirs:
+            parts.append(
+                "HER-MPDQN's results have no data for it, so whether the code changes it is open"
+            )
+        elif theirs[0].verdict == ours.verdict:
+            parts.append(f"its results give '{theirs[0].verdict}' too: the code does not change it")
+        else:
+            parts.append(
+                f"its results give '{theirs[0].verdict}': on the same task, the code changes it"
+            )
+        lines.append(f"- Together, {ours.measure}: {'; '.join(parts)}.")
+    return lines
+
+
+def _peer_code(results: Results) -> list[str]:
+    """Our code against HER-MPDQN's results on its simple task, and which of that code's
+    choices explains a gap (experiment peer_her); nothing without those runs."""
+    found = [
+        f for group in GROUPS if (f := finding(difference_rows(results, group), group)) is not None
+    ]
+    if not found:
+        return []
+    return [
+        "",
+        "**HER-MPDQN's task, our code against its results** (final greedy success, run - "
+        "theirs with its 95% CI; experiment peer_her, results/tables/peer.md):",
+        "",
+        *(f"- {describe(f)}." for f in found),
+    ]
 
 
 def _verdicts(rows: Sequence[Claim]) -> str:
@@ -96,12 +155,14 @@ def why_markdown(
         lines += ["", f"**Claim {statement.id}: {statement.text}.** {_verdicts(rows)}", ""]
         lines += [_bullet(c) for c in rows]
         lines += _where_line(rows)
+        lines += _together(rows)
         if statement == CLAIM_2:
             lines.append(f"- {LIMIT_NOTE}")
         if statement == CLAIM_3:
             by_key = {r.key: c for r, c in zip(READINGS, rows, strict=True)}
             lines += retention(results, by_key)
             lines.append(f"- {RELABELLED_SHARE}")
+    lines += _peer_code(results)
     lines += _ablations(ablations)
     lines += ["", "Rules and the full measurements: results/tables/claims.md."]
     return "\n".join(lines).strip("\n") + "\n"

@@ -8,12 +8,13 @@ second group checks one of the choices on HER-PDQN, against peer_moving's HER-PD
 HER-PDQN (:data:`GROUPS`).
 
 A difference *explains* the gap to theirs when its run agrees with theirs while ours does
-not; the table states both verdicts and leaves that reading to them."""
+not (:func:`finding`); peer.md's sections and the why section state it."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from paper_figures.data.formatting import fmt_difference
 from paper_figures.data.load import Results
 from paper_figures.data.roles import (
     PEER_HER_MPDQN,
@@ -23,6 +24,7 @@ from paper_figures.data.roles import (
     Role,
 )
 from paper_figures.verdicts.peer_comparison import (
+    AGREE,
     TASKS,
     THEIRS,
     Side,
@@ -81,3 +83,54 @@ def difference_rows(results: Results, group: DifferenceGroup = GROUPS[0]) -> lis
         versus_ours = None if role is group.roles[0] else difference(run, ours)
         rows.append(DifferenceRow(role, run, versus_ours, versus_theirs, verdict))
     return rows
+
+
+@dataclass(frozen=True)
+class Finding:
+    """What one group's runs say about the gap between ours and theirs."""
+
+    group: DifferenceGroup
+    ours: DifferenceRow
+    explains: tuple[DifferenceRow, ...]
+    """The runs that agree with theirs while ours does not (none when ours agrees)."""
+    nearest: DifferenceRow | None
+    """Of the other runs compared with theirs, the one whose difference is nearest 0."""
+
+
+def finding(rows: list[DifferenceRow], group: DifferenceGroup) -> Finding | None:
+    """The finding of ``difference_rows(results, group)``; None without a verdict for ours."""
+    if not rows or rows[0].verdict == "-":
+        return None
+    ours = rows[0]
+    if ours.verdict == AGREE:
+        return Finding(group, ours, (), None)  # no gap to explain
+    others = [r for r in rows[1:] if r.versus_theirs is not None]
+    explains = tuple(r for r in others if r.verdict == AGREE)
+    nearest = min(others, key=lambda r: abs(r.versus_theirs[0]), default=None)  # type: ignore[index]
+    return Finding(group, ours, explains, nearest)
+
+
+def _label(row: DifferenceRow) -> str:
+    return row.role.name if isinstance(row.run, str) else row.run.ref.label
+
+
+def describe(f: Finding) -> str:
+    """One sentence: ours against theirs, then which run explains the gap (or the nearest)."""
+    ours = f"our {f.group.algorithm}: {f.ours.verdict} ({fmt_difference(f.ours.versus_theirs)})"
+    if f.ours.verdict == AGREE:
+        return f"{ours}, no gap to explain"
+    if f.explains:
+        runs = "; ".join(
+            f"{_label(r)} ({fmt_difference(r.versus_theirs)}; against ours "
+            f"{fmt_difference(r.versus_ours)})"
+            for r in f.explains
+        )
+        return f"{ours}; agreeing with theirs where ours does not: {runs}"
+    if f.nearest is None:
+        return f"{ours}; none of the runs with the public code's choices is finished"
+    r = f.nearest
+    return (
+        f"{ours}; no run with one of the public code's choices agrees with theirs, the "
+        f"nearest is {_label(r)}: {r.verdict} ({fmt_difference(r.versus_theirs)}; against "
+        f"ours {fmt_difference(r.versus_ours)})"
+    )

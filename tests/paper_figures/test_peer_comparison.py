@@ -94,6 +94,12 @@ def test_table_and_figure_are_written(tmp_path: Path, theirs: Path) -> None:
     assert "| simple | HER-PDQN | 7, 0.725," in md and "**agree**" in md
     claims = (tmp_path / "store" / "tables" / "claims.md").read_text()
     assert "HER-MPDQN's task, its results" in claims and "HER-MPDQN's task, our code" in claims
+    why = (tmp_path / "store" / "tables" / "why.md").read_text()
+    assert (
+        "- Together, training return (paper): its results give 'not reproduced' too: the code "
+        "does not change it." in why
+    )  # ours converges at 300 > 100, theirs at 1591
+    assert "our code against its results" not in why  # no peer_her run in this store
     log = figures.build_figures(results, tmp_path / "figs", verbose=False)
     made = {f["name"] for f in log.made}
     assert "peer_tasks" in made

@@ -13,10 +13,16 @@ import pytest
 
 from benchmark import experiments, outside
 from paper_figures.data.load import load_results
-from paper_figures.data.roles import PEER_HER_PDQN_ROLES, PEER_HER_ROLES
+from paper_figures.data.roles import PEER_HER_PDQN_ROLES, PEER_HER_ROLES, Role
 from paper_figures.tables.peer_table import write_peer
 from paper_figures.verdicts.peer_comparison import AGREE, LOWER
-from paper_figures.verdicts.peer_differences import GROUPS, difference_rows
+from paper_figures.verdicts.peer_differences import (
+    GROUPS,
+    DifferenceRow,
+    describe,
+    difference_rows,
+    finding,
+)
 from tests.helpers.synthetic_store import write_job
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -76,6 +82,11 @@ def test_each_run_against_ours_and_theirs(tmp_path: Path, theirs: Path) -> None:
     assert list(csv["role"]) == [r.name for r in PEER_HER_ROLES]
     assert csv.set_index("label").loc["TD clamp", "verdict"] == AGREE
     assert "(HER-PDQN, simple task)" not in md  # none of its runs in this store
+    assert (
+        "Here, our HER-MP-DQN: disagree: ours lower (-0.210 [" in section
+        and "agreeing with theirs where ours does not: TD clamp (" in section
+        and "; bootstrapped crashes (" in section and "; all five (" in section
+    )  # fmt: skip
     assert difference_rows(load_results(root), GROUPS[1]) == []
 
 
@@ -96,6 +107,46 @@ def test_the_her_pdqn_check_is_against_their_her_pdqn(tmp_path: Path, theirs: Pa
     md = write_peer(load_results(root), tmp_path / "tables")[0].read_text()
     assert "## Which difference matters (HER-PDQN, simple task)" in md
     assert "(its HER-PDQN, 7 seeds)" in md and "(HER-MP-DQN, simple task)" not in md
+    assert "agreeing with theirs where ours does not: HER-PDQN bootstrapped crashes (" in md
+
+
+def _ci(x: float | None) -> tuple[float, float, float] | None:
+    return None if x is None else (x, x - 0.05, x + 0.05)
+
+
+def _row(role: Role, verdict: str, theirs: float | None, ours: float | None = None):
+    """A row whose difference to theirs is ``theirs`` (CI +-0.05), to ours ``ours``."""
+    return DifferenceRow(role, "a run", _ci(ours), _ci(theirs), verdict)
+
+
+def test_the_finding_names_the_runs_that_agree_where_ours_does_not() -> None:
+    ours, *others = PEER_HER_ROLES
+    group = GROUPS[0]
+    assert finding([], group) is None
+    assert finding([_row(ours, "-", None)], group) is None  # no verdict for ours
+    agree = finding([_row(ours, AGREE, -0.02), _row(others[0], AGREE, 0.0, 0.02)], group)
+    assert agree is not None and agree.explains == () and agree.nearest is None
+    assert describe(agree) == "our HER-MP-DQN: agree (-0.020 [-0.070, 0.030]), no gap to explain"
+    rows = [
+        _row(ours, LOWER, -0.5),
+        _row(others[0], LOWER, -0.3, 0.2),
+        _row(others[1], AGREE, -0.04, 0.46),  # its CI covers 0
+        _row(others[2], LOWER, -0.06, 0.44),  # its CI [-0.11, -0.01] does not
+        _row(others[3], "-", None),  # not finished: no difference to theirs
+    ]
+    found = finding(rows, group)
+    assert found is not None and found.explains == (rows[2],) and found.nearest is rows[2]
+    assert describe(found).endswith(
+        "where ours does not: peer_her.final_goal (-0.040 [-0.090, 0.010]; against ours "
+        "+0.460 [0.410, 0.510])"
+    )
+    none = finding([rows[0], rows[1], rows[3]], group)
+    assert none is not None and none.explains == () and none.nearest is rows[3]  # |-0.06| < |-0.3|
+    assert "no run with one of the public code's choices agrees with theirs, the nearest is " \
+        "peer_her.clamp: disagree: ours lower (-0.060" in describe(none)  # fmt: skip
+    alone = finding([rows[0], rows[4]], group)
+    assert alone is not None and alone.nearest is None
+    assert describe(alone).endswith("none of the runs with the public code's choices is finished")
 
 
 def test_no_section_without_the_experiments_runs(tmp_path: Path, theirs: Path) -> None:

@@ -137,6 +137,7 @@ class SB3HerDQN(SelfTraining):
     ) -> None:
         try:
             from stable_baselines3 import DQN, HerReplayBuffer
+            from stable_baselines3.common.logger import Logger
         except ImportError:
             raise RuntimeError(
                 "the SB3 cross-check needs stable-baselines3: pip install -e '.[sb3]'"
@@ -179,6 +180,8 @@ class SB3HerDQN(SelfTraining):
             )
             for seed in self.seeds
         ]
+        for model in self.models:  # SB3's default logger makes a folder in the temp dir per
+            model.set_logger(Logger(folder=None, output_formats=[]))  # learn(); log nowhere
 
     # ------------------------------------------------------------------ the suite's contract
     def act(self, obs: dict[str, np.ndarray], explore: bool) -> tuple[np.ndarray, np.ndarray]:

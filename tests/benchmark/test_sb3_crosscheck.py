@@ -4,6 +4,9 @@ is pinned in requirements.lock, so these run in CI)."""
 
 from __future__ import annotations
 
+import tempfile
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -43,7 +46,11 @@ def test_scaled_goals_keep_the_envs_rewards() -> None:
     np.testing.assert_allclose(obs["desired_goal"] * env.scale, raw_obs["desired_goal"], rtol=1e-6)
 
 
-def test_sb3_trains_on_our_wrapper_and_is_evaluated_by_ours() -> None:
+def test_sb3_trains_on_our_wrapper_and_is_evaluated_by_ours(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3's logger would write
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
     config = SB3HerDQNConfig(batch_size=16, gradient_steps=3, hidden=(16,))
     loop = LoopConfig(episodes=4, eval_every=2, eval_goals=5)
     a = train(ENV_ID, SB3HerDQN, config, [0, 1], loop)
@@ -65,3 +72,4 @@ def test_sb3_trains_on_our_wrapper_and_is_evaluated_by_ours() -> None:
         np.testing.assert_array_equal(a.train[key], b.train[key], err_msg=key)
     for key in a.evaluation:
         np.testing.assert_array_equal(a.evaluation[key], b.evaluation[key], err_msg=key)
+    assert list(tmp_path.glob("SB3-*")) == []  # SB3 logged nowhere: no SB3-<time> folder

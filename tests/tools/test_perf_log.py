@@ -140,7 +140,7 @@ def test_run_log_entry_keeps_the_rows_of_one_commit(tmp_path: Path) -> None:
     records = tmp_path / "records"
     log = _run_log(tmp_path / "run_log.jsonl")
     perf_log.add(
-        log, "full run", False, "a job ran beside it", ["make x"], "A note.", "aaaa", records
+        log, "full run", False, "a job ran beside it", ["make x"], "A note.", ["aaaa"], records
     )
     (data,) = records.glob("*.jsonl")
     assert len(data.read_text().splitlines()) == 2
@@ -154,15 +154,35 @@ def test_run_log_entry_keeps_the_rows_of_one_commit(tmp_path: Path) -> None:
     assert "| all rows (their sum) | 4.9 min (296.3 s) |" in out
     assert out.endswith("\n\nA note.")
     assert not TIME_OF_DAY.findall(out)
-    with pytest.raises(ValueError, match="no rows of commit"):
-        perf_log.add(log, "none", True, "x", ["x"], commit="cccc", folder=records)
+    with pytest.raises(ValueError, match="no rows of commit cccc or dddd"):
+        perf_log.add(log, "none", True, "x", ["x"], commits=["cccc", "dddd"], folder=records)
+
+
+def test_run_log_entry_keeps_the_rows_of_several_commits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A run that spans commits of one training code is one entry of all their rows; the
+    command line's repeated ``--commit`` reaches ``add`` as that list."""
+    records = tmp_path / "records"
+    log = _run_log(tmp_path / "run_log.jsonl")
+    perf_log.add(log, "both", False, "x", ["make x"], commits=["aaaa", "bbbb"], folder=records)
+    (data,) = records.glob("*.jsonl")
+    assert len(data.read_text().splitlines()) == 3  # both aaaa rows and the bbbb one
+    assert "`aaaa11112222`, `bbbb11112222` (dirty tree)" in perf_log.render(records)
+    seen: list[tuple] = []
+    monkeypatch.setattr(perf_log, "add", lambda *a: seen.append(a) or records / "x.toml")
+    perf_log.main(
+        ["add", str(log), "--title", "t", "--idle", "no", "--idle-source", "x", "--typed", "y",
+         "--commit", "aaaa", "--commit", "bbbb"]
+    )  # fmt: skip
+    assert seen[0][-1] == ["aaaa", "bbbb"]
 
 
 def test_entries_run_newest_first_and_dirty_trees_show(tmp_path: Path) -> None:
     records = tmp_path / "records"
     log = _run_log(tmp_path / "run_log.jsonl")
-    perf_log.add(log, "older", True, "x", ["x"], commit="aaaa", folder=records)
-    perf_log.add(log, "newer", True, "x", ["x"], commit="bbbb", folder=records)
+    perf_log.add(log, "older", True, "x", ["x"], commits=["aaaa"], folder=records)
+    perf_log.add(log, "newer", True, "x", ["x"], commits=["bbbb"], folder=records)
     out = perf_log.render(records)
     assert out.index("### 2026-12-19: newer") < out.index("### 2026-12-18: older")
     assert "- commit: `bbbb11112222` (dirty tree)" in out

@@ -19,7 +19,8 @@ An entry prints the date of its measurement, never the time of day; entries run 
         --idle yes --idle-source "nothing else ran" --typed "make bench"
 
 ``add`` copies a data file into ``tools/perf/records/`` and writes its TOML (for
-``results/run_log.jsonl``, ``--commit`` keeps the rows of one commit); commit both, then
+``results/run_log.jsonl``, ``--commit`` keeps the rows of a commit; repeat it for a run
+that spans commits of one training code); commit both, then
 ``--write``. ``tests/tools/test_perf_log.py`` checks that the committed section equals the
 rendering.
 
@@ -40,6 +41,7 @@ import json
 import re
 import sys
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -297,24 +299,27 @@ def add(
     idle_source: str,
     typed: list[str],
     notes: str = "",
-    commit: str | None = None,
+    commits: Sequence[str] = (),
     folder: Path = RECORDS,
 ) -> Path:
     """Copy ``data`` into ``folder`` as a new record (for a run log, only the rows whose
-    commit starts with ``commit``, when given) and write its TOML; returns the TOML's path."""
+    commit starts with one of ``commits``, when any is given) and write its TOML; returns the
+    TOML's path."""
     if data.suffix == ".json":
         content = json.loads(data.read_text())
         date = _date(content.get("datetime"), str(data))
         sha = str((content.get("commit_info") or {}).get("id") or "unknown")
         text = data.read_text()
     elif data.suffix == ".jsonl":
+        if isinstance(commits, str):  # one prefix, not its characters
+            commits = [commits]
         rows = [
             r
             for r in _run_log_rows(data)
-            if commit is None or str((r.get("git") or {}).get("commit", "")).startswith(commit)
+            if not commits or str((r.get("git") or {}).get("commit", "")).startswith(tuple(commits))
         ]
         if not rows:
-            raise ValueError(f"{data}: no rows of commit {commit!r}")
+            raise ValueError(f"{data}: no rows of commit {' or '.join(commits)}")
         date = min(_date(r.get("started"), str(data)) for r in rows)
         sha = str((rows[0].get("git") or {}).get("commit") or "unknown")
         text = "".join(json.dumps(r, sort_keys=True) + "\n" for r in rows)
@@ -352,7 +357,12 @@ def main(argv: list[str] | None = None) -> int:
     new.add_argument("--idle-source", required=True, help="how idleness is known")
     new.add_argument("--typed", required=True, action="append", help="a command typed")
     new.add_argument("--notes", default="")
-    new.add_argument("--commit", help="run log: keep only the rows of this commit (prefix)")
+    new.add_argument(
+        "--commit",
+        action="append",
+        default=[],
+        help="run log: keep only the rows of this commit (prefix; repeatable)",
+    )
     args = parser.parse_args(argv)
     if args.action == "add":
         try:

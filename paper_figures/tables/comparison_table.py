@@ -11,7 +11,9 @@ success rate on the goal envs and Goal, mean return on Platform (the share of th
 as published). Beside it, the published mean ± std of the same algorithm, env and protocol
 (``data/published/hybrid_benchmarks.csv``), and ``published.md`` has the verdicts. A cell
 without its run says why: HER does not apply to the plain envs, or which experiment would
-provide it. Written when the store has a run of any comparison role.
+provide it. A run that trained less than its column's budget on its shortest seed (a shrunk
+run) is drawn with "short" and that count, and without the published value. Written when the
+store has a run of any comparison role.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from paper_figures.verdicts.published_comparison import (
     Published,
     final_values,
     read_published,
+    shortfall,
 )
 
 
@@ -41,26 +44,37 @@ class Column:
     """The experiment that trains every comparison role on this env."""
     metric: str
     """``success_rate`` or ``return`` (the evaluation's mean return)."""
-    budget: str
     goal_env: bool
     """False for a plain env, where HER does not apply."""
+    episodes: int | None = None
+    """The experiment's budget in training episodes per seed ..."""
+    env_steps: int | None = None
+    """... or in env steps per seed (one of the two)."""
     outside_protocol: tuple[str, ...] = ()
     """Roles the column's experiment leaves out by design: not in the published protocol it
     runs (the discretised DQN is no baseline of HyAR's)."""
 
+    @property
+    def budget(self) -> str:
+        if self.env_steps is not None:
+            return f"{self.env_steps // 1000}k env steps"
+        return f"{self.episodes} episodes"
+
 
 COLUMNS = (
-    Column("PAMDP/UAVNav-v0", "baselines", "success_rate", "200 episodes", True),
-    Column("PAMDP/UAVNavClutter-v0", "baselines", "success_rate", "200 episodes", True),
-    Column("PAMDP/UAVNavObstacles-v1", "baselines_v1", "success_rate", "1000 episodes", True),
-    Column("PAMDP/UAVNavWall-v1", "baselines_v1", "success_rate", "1000 episodes", True),
+    Column("PAMDP/UAVNav-v0", "baselines", "success_rate", True, episodes=200),
+    Column("PAMDP/UAVNavClutter-v0", "baselines", "success_rate", True, episodes=200),
+    Column("PAMDP/UAVNavObstacles-v1", "baselines_v1", "success_rate", True, episodes=1000),
+    Column("PAMDP/UAVNavWall-v1", "baselines_v1", "success_rate", True, episodes=1000),
     Column(
-        "PAMDP/Platform-v0", "standard_hyar", "return", "200k env steps", False, ("compare.dqn",)
+        "PAMDP/Platform-v0", "standard_hyar", "return", False, env_steps=200_000,
+        outside_protocol=("compare.dqn",),
     ),
     Column(
-        "PAMDP/Goal-v0", "standard_hyar", "success_rate", "300k env steps", False, ("compare.dqn",)
+        "PAMDP/Goal-v0", "standard_hyar", "success_rate", False, env_steps=300_000,
+        outside_protocol=("compare.dqn",),
     ),
-)
+)  # fmt: skip
 PUBLISHED_NAME = {
     "compare.pdqn": "P-DQN",
     "compare.mpdqn": "MP-DQN",
@@ -84,7 +98,7 @@ NOT_APPLICABLE = ("HER does not apply", "not run: not in the published protocol"
 """How the cells that are empty by design begin (drawn n/a; a missing run is drawn -)."""
 COMPARISON_COLUMNS = [
     "algorithm", "role", "env", "experiment", "metric", "seeds", "mean", "std",
-    "published_mean", "published_std", "published_source", "missing",
+    "published_mean", "published_std", "published_source", "missing", "short",
 ]  # fmt: skip
 
 
@@ -96,6 +110,9 @@ class Cell:
     """float64 [seeds], the final evaluations; None when the run is missing."""
     published: Published | None
     missing: str
+    short: str = ""
+    """``"69 env steps of 200,000"`` when a seed trained short of the column's budget (a shrunk
+    run): its number is shown but not set beside the published one."""
 
 
 def _published(role: Role, column: Column, table: Sequence[Published]) -> Published | None:
@@ -122,7 +139,11 @@ def _cell(results: Results, role: Role, column: Column, table: Sequence[Publishe
     values = values[np.isfinite(values)]
     if values.size == 0:
         return Cell(role, column, None, published, f"{ref.name} has no final evaluation")
-    return Cell(role, column, values, published, "")
+    short = shortfall(ref, column.env_steps, column.episodes)
+    if short is None:
+        return Cell(role, column, values, published, "")
+    least, budget, unit = short
+    return Cell(role, column, values, published, "", f"{least:,} {unit} of {budget:,}")
 
 
 def comparison_cells(results: Results) -> list[list[Cell]]:
@@ -136,6 +157,8 @@ def _text(cell: Cell) -> str:
         ours = "n/a" if cell.missing.startswith(NOT_APPLICABLE) else "-"
     else:
         ours = f"{fmt(float(cell.values.mean()), 2)} ± {fmt(float(cell.values.std()), 2)}"
+    if cell.short:
+        return f"{ours} (short: {cell.short})"
     p = cell.published
     if p is None:
         return ours
@@ -173,6 +196,12 @@ def comparison_markdown(rows: Sequence[Sequence[Cell]]) -> str:
             "Published: " + "; ".join(sources) + ", at the same protocol; the verdicts are in "
             "[published.md](published.md)."
         )
+    if any(c.short for row in rows for c in row):
+        notes.append(
+            "short: the run trained less than the column's budget on its shortest seed (a "
+            "shrunk run), so its number is not the budget's and no published value is set "
+            "beside it."
+        )
     if missing:
         notes.append(
             "-: no finished run yet; experiments that provide the missing cells: "
@@ -199,7 +228,7 @@ def _csv_rows(rows: Sequence[Sequence[Cell]]) -> list[list[str]]:
             )
             out.append(
                 [DISPLAY[c.role.name], c.role.name, c.column.env, c.column.experiment,
-                 c.column.metric, *ours, *theirs, c.missing]
+                 c.column.metric, *ours, *theirs, c.missing, c.short]
             )  # fmt: skip
     return out
 

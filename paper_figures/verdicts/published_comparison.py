@@ -134,22 +134,34 @@ def final_values(ref: RunRef, metric: str) -> np.ndarray:
     return last[column].to_numpy(dtype=np.float64)
 
 
-def short_of_budget(ref: RunRef, entry: Published) -> str | None:
-    """Why ``ref`` gets no verdict against ``entry``: a seed trained fewer env steps or
-    episodes than the published budget (a shrunk run); None when every seed reached it."""
+def shortfall(
+    ref: RunRef, env_steps: int | None, episodes: int | None
+) -> tuple[int, int, str] | None:
+    """``(trained, budget, unit)`` when a seed of ``ref`` trained fewer env steps or episodes
+    than the budget (a shrunk run): the shortest seed's count, the budget and ``"env steps"``
+    or ``"training episodes"``; None when every seed reached it (or no budget is given)."""
     train = metrics.run_rows(ref.view.train, ref.env, ref.label)
     per_seed = train.groupby("seed").agg(episodes=("episode", "size"), steps=("length", "sum"))
     for budget, column, unit in (
-        (entry.env_steps, "steps", "env steps"),
-        (entry.train_episodes, "episodes", "training episodes"),
+        (env_steps, "steps", "env steps"),
+        (episodes, "episodes", "training episodes"),
     ):
         if budget is not None and (per_seed.empty or per_seed[column].min() < budget):
-            least = int(per_seed[column].min()) if not per_seed.empty else 0
-            return (
-                f"{ref.name} trained {least:,} {unit} on its shortest seed, short of the "
-                f"published {budget:,}: no verdict"
-            )
+            return (int(per_seed[column].min()) if not per_seed.empty else 0), budget, unit
     return None
+
+
+def short_of_budget(ref: RunRef, entry: Published) -> str | None:
+    """Why ``ref`` gets no verdict against ``entry``: a seed trained fewer env steps or
+    episodes than the published budget (a shrunk run); None when every seed reached it."""
+    short = shortfall(ref, entry.env_steps, entry.train_episodes)
+    if short is None:
+        return None
+    least, budget, unit = short
+    return (
+        f"{ref.name} trained {least:,} {unit} on its shortest seed, short of the published "
+        f"{budget:,}: no verdict"
+    )
 
 
 def _ours(results: Results, entry: Published) -> Ours | str:

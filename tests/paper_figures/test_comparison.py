@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from benchmark import experiments
@@ -21,17 +22,19 @@ UAV = "PAMDP/UAVNav-v0"
 GOAL = "PAMDP/Goal-v0"
 
 
-def _store(root: Path) -> None:
-    """HER-PDQN on UAVNav-v0 in baselines (seed s ends at 0.5 + 0.1 s), P-DQN on Goal in
-    standard_hyar (every seed at 0.70, HyAR's published P-DQN mean on Goal), and a P-DQN run
-    on UAVNav-v0 in another experiment, which must not be read."""
+def _store(root: Path, short_by: int = 0) -> None:
+    """HER-PDQN on UAVNav-v0 in baselines (200 episodes; seed s ends at 0.5 + 0.1 s), P-DQN on
+    Goal in standard_hyar (20 episodes of 15,000 steps, 300,000 in all, the first
+    ``short_by`` shorter; every seed at 0.70, HyAR's published P-DQN mean on Goal), and a
+    P-DQN run on UAVNav-v0 in another experiment, which must not be read."""
     write_job(
         root, "baselines", UAV, "HER-PDQN renamed", [0, 1], roles=["compare.her_pdqn"],
-        success=lambda s, e: 0.5 + 0.1 * s if e == 20 else 0.0,
+        success=lambda s, e: 0.5 + 0.1 * s if e == 200 else 0.0, episodes=200, eval_every=100,
     )  # fmt: skip
     write_job(
         root, "standard_hyar", GOAL, "P-DQN (Goal)", [0, 1, 2], her=None,
         roles=["standard.pdqn", "compare.pdqn"], success=lambda s, e: 0.70 if e == 20 else 0.0,
+        returns=lambda s, e: -15_000.0 + (short_by if e == 0 else 0),
     )  # fmt: skip
     write_job(
         root, "sweep", UAV, "P-DQN", [0, 1], her=None, roles=["compare.pdqn"],
@@ -89,6 +92,28 @@ def test_the_table_and_the_readme_summary(tmp_path: Path) -> None:
     assert summary.startswith("| algorithm |")  # the comparison leads the summary
     link = "As a file: [results/tables/comparison.md](results/tables/comparison.md)."
     assert f"{link} Every run, experiment by experiment:" in summary
+
+
+def test_a_run_short_of_the_budget_is_marked_and_not_set_beside_the_published(
+    tmp_path: Path,
+) -> None:
+    """One env step short of Goal's 300,000 (its shortest seed) is short; the budget itself
+    is not."""
+    _store(tmp_path, short_by=1)
+    cell = _cell(comparison_cells(load_results(tmp_path)), "compare.pdqn", GOAL)
+    assert cell.short == "299,999 env steps of 300,000" and cell.values is not None
+    write_tables(load_results(tmp_path))
+    md = (tmp_path / "tables" / "comparison.md").read_text()
+    pdqn_row = next(line for line in md.splitlines() if line.startswith("| P-DQN |"))
+    assert pdqn_row.rstrip().endswith("| 0.70 ± 0.00 (short: 299,999 env steps of 300,000) |")
+    assert "short: the run trained less than the column's budget" in md
+    csv = pd.read_csv(tmp_path / "tables" / "comparison.csv").set_index(["role", "env"])
+    assert csv.loc[("compare.pdqn", GOAL), "short"] == "299,999 env steps of 300,000"
+    full = tmp_path / "full"
+    _store(full)
+    assert _cell(comparison_cells(load_results(full)), "compare.pdqn", GOAL).short == ""
+    write_tables(load_results(full))
+    assert "short" not in (full / "tables" / "comparison.md").read_text()
 
 
 def test_no_table_without_a_comparison_role(tmp_path: Path) -> None:

@@ -58,7 +58,9 @@ def test_sb3_trains_on_our_wrapper_and_is_evaluated_by_ours(
     assert a.train["episode"].tolist() == [0, 0, 1, 1, 2, 2, 3, 3]
     assert np.all((a.train["length"] >= 1) & (a.train["length"] <= 100))
     ev = a.evaluation
-    np.testing.assert_allclose(ev["success_rate"] + ev["crash_rate"] + ev["timeout_rate"], 1.0)
+    for key in ("success_rate", "crash_rate", "timeout_rate"):  # 5 goals: multiples of 1/5
+        np.testing.assert_allclose(ev[key] * 5, np.round(ev[key] * 5), atol=1e-9, err_msg=key)
+        assert np.all((ev[key] >= 0.0) & (ev[key] <= 1.0)), key
     k, x = a.agent.act(
         {
             key: np.zeros((2, 3, *space.shape), np.float32)

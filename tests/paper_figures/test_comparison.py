@@ -24,7 +24,7 @@ GOAL = "PAMDP/Goal-v0"
 
 def _store(root: Path, short_by: int = 0) -> None:
     """HER-PDQN on UAVNav-v0 in baselines (200 episodes; seed s ends at 0.5 + 0.1 s), P-DQN on
-    Goal in standard_hyar (20 episodes of 15,000 steps, 300,000 in all, the first
+    Goal in standard_hyar (20 episodes of 15,000 steps, 300,000 in all, seed 0's first
     ``short_by`` shorter; every seed at 0.70, HyAR's published P-DQN mean on Goal), and a
     P-DQN run on UAVNav-v0 in another experiment, which must not be read."""
     write_job(
@@ -34,7 +34,7 @@ def _store(root: Path, short_by: int = 0) -> None:
     write_job(
         root, "standard_hyar", GOAL, "P-DQN (Goal)", [0, 1, 2], her=None,
         roles=["standard.pdqn", "compare.pdqn"], success=lambda s, e: 0.70 if e == 20 else 0.0,
-        returns=lambda s, e: -15_000.0 + (short_by if e == 0 else 0),
+        returns=lambda s, e: -15_000.0 + (short_by if (s, e) == (0, 0) else 0),
     )  # fmt: skip
     write_job(
         root, "sweep", UAV, "P-DQN", [0, 1], her=None, roles=["compare.pdqn"],
@@ -97,8 +97,8 @@ def test_the_table_and_the_readme_summary(tmp_path: Path) -> None:
 def test_a_run_short_of_the_budget_is_marked_and_not_set_beside_the_published(
     tmp_path: Path,
 ) -> None:
-    """One env step short of Goal's 300,000 (its shortest seed) is short; the budget itself
-    is not."""
+    """One env step short of Goal's 300,000 on one seed (the others at the budget) is short;
+    the budget itself is not."""
     _store(tmp_path, short_by=1)
     cell = _cell(comparison_cells(load_results(tmp_path)), "compare.pdqn", GOAL)
     assert cell.short == "299,999 env steps of 300,000" and cell.values is not None

@@ -32,7 +32,8 @@ MOVING = "PAMDP/PeerMoving-v0"
 
 def test_the_rule_at_its_threshold() -> None:
     assert rule_agree(0.0, 0.2) and rule_agree(-0.2, 0.0)  # a CI that touches 0 covers it
-    assert rule_agree(-1e-10, 0.1) and rule_agree(1e-10, 0.1)  # within the one tolerance
+    assert rule_agree(-0.1, -1e-10) and rule_agree(1e-10, 0.1)  # within the one tolerance
+    assert not rule_agree(-0.1, -2e-9) and not rule_agree(2e-9, 0.1)  # beyond it
     assert not rule_agree(0.001, 0.2) and not rule_agree(-0.2, -0.001)
     assert verdict_of(0.001, 0.2) == HIGHER and verdict_of(-0.2, -0.001) == LOWER
     assert verdict_of(-0.1, 0.1) == AGREE

@@ -37,20 +37,24 @@ def test_numbers_published_without_their_spread_keep_the_cells_empty() -> None:
 def test_the_rule_at_its_thresholds() -> None:
     # inside our CI (touching counts)
     assert agrees(0.93, 0.0, 0.80, 0.70, 0.93) and agrees(0.93, 0.0, 1.0, 0.93, 1.0)
-    assert not agrees(0.93, 0.0, 0.80, 0.70, 0.929)
+    assert not agrees(0.93, 0.0, 0.80, 0.70, 0.929)  # the published mean above our CI
+    assert not agrees(0.93, 0.0, 1.0, 0.931, 1.0)  # ... and below it
     # or within one published std of our mean (touching counts)
     assert agrees(0.93, 0.05, 0.88, 0.88, 0.88) and agrees(0.93, 0.05, 0.98, 0.98, 0.98)
-    assert not agrees(0.93, 0.05, 0.879, 0.879, 0.879)
+    assert not agrees(0.93, 0.05, 0.879, 0.879, 0.879)  # ours one std and 0.001 below
+    assert not agrees(0.93, 0.05, 0.981, 0.981, 0.981)  # ... and above
     # without a published std only the CI decides: the same miss by 0.001 disagrees
     assert agrees(0.93, None, 0.80, 0.70, 0.93) and not agrees(0.93, None, 0.929, 0.929, 0.929)
 
 
 def ours(root: Path, value: float, steps: int = 10_000) -> None:
-    """Our P-DQN on Platform, 20 episodes of ``steps`` env steps each (the synthetic train.csv's
-    length is -return): 200,000 per seed by default, HyAR's budget."""
+    """Our P-DQN on Platform, 20 episodes of ``steps`` env steps each for seed 0 and 10,000
+    for the others (the synthetic train.csv's length is -return): 200,000 per seed by
+    default, HyAR's budget."""
     write_job(
         root, "standard_hyar", PLATFORM, "P-DQN", list(range(5)),
-        success=lambda s, e: 1.0 if e else 0.0, returns=lambda s, e: -float(steps),
+        success=lambda s, e: 1.0 if e else 0.0,
+        returns=lambda s, e: -float(steps if s == 0 else 10_000),
         episodes=20, eval_every=10, her=None, roles=["standard.pdqn"],
     )  # fmt: skip
     # the synthetic eval.csv's mean_return is -100 (1 - success): set the final one to value
@@ -67,7 +71,10 @@ def ours(root: Path, value: float, steps: int = 10_000) -> None:
     job.write_text("\n".join(out) + "\n")
 
 
-@pytest.mark.parametrize(("value", "verdict"), [(0.88, "agrees"), (0.87, "disagrees: ours lower")])
+@pytest.mark.parametrize(
+    ("value", "verdict"),
+    [(0.88, "agrees"), (0.87, "disagrees: ours lower"), (0.99, "disagrees: ours higher")],
+)
 def test_table_rows(tmp_path: Path, value: float, verdict: str) -> None:
     ours(tmp_path, value)
     rows = published_rows(load_results(tmp_path))
@@ -83,7 +90,8 @@ def test_table_rows(tmp_path: Path, value: float, verdict: str) -> None:
 
 
 def test_a_run_short_of_the_published_budget_gets_no_verdict(tmp_path: Path) -> None:
-    """A shrunk run (199,980 env steps per seed against HyAR's 200,000) is not judged."""
+    """A shrunk run (199,980 env steps on one seed, 200,000 on the others, HyAR's budget) is
+    not judged: its shortest seed decides."""
     ours(tmp_path, 0.93, steps=9_999)
     rows = published_rows(load_results(tmp_path))
     pdqn = next(r for r in rows if r.published.env == PLATFORM and r.published.algorithm == "P-DQN")
@@ -106,6 +114,12 @@ def test_a_number_without_std_is_judged_by_our_ci_on_its_own_protocol(
         tmp_path, "standard_mpdqn", GOAL, "MP-DQN", list(range(5)), algo="mpdqn",
         success=lambda s, e: final if e == 20_000 else 0.0, episodes=20_000, eval_every=10_000,
         her=None, roles=["standard.mpdqn"],
+    )  # fmt: skip
+    # the same role in the other protocol's experiment, at 0: not the one judged
+    write_job(
+        tmp_path, "standard_hyar", GOAL, "MP-DQN (Goal)", list(range(5)), algo="mpdqn",
+        success=lambda s, e: 0.0, episodes=20_000, eval_every=10_000, her=None,
+        roles=["standard.mpdqn"],
     )  # fmt: skip
     rows = published_rows(load_results(tmp_path))
     (row,) = [

@@ -35,14 +35,15 @@ def test_a_verdict_that_changes_with_the_task_or_the_code() -> None:
         _claim(Where.PAPER_ENV, YES),
         _claim(Where.PEER_THEIRS, YES),
         _claim(Where.PEER_OURS, NO),
-        _claim(Where.PAPER_ENV, YES, SUCCESS),
+        _claim(Where.PAPER_ENV, NO, SUCCESS),  # compared with the same measure only
         _claim(Where.PEER_OURS, YES, SUCCESS),
     ]
     assert _together(rows) == [
         "- Together, training return (paper): our code gives 'reproduced' on the paper's task "
         "and 'not reproduced' on HER-MPDQN's: the task (with its budget) changes the verdict; "
         "its results give 'reproduced': on the same task, the code changes it.",
-        "- Together, evaluation success (ours): our code gives 'reproduced' on both tasks; "
+        "- Together, evaluation success (ours): our code gives 'not reproduced' on the paper's "
+        "task and 'reproduced' on HER-MPDQN's: the task (with its budget) changes the verdict; "
         "HER-MPDQN's results have no data for it, so whether the code changes it is open.",
     ]
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from tools.perf import perf_log
-from tools.perf.summarise import summarise, summarise_data
+from tools.perf.summarise import summarise
 from tools.sections import section
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -129,10 +129,8 @@ def test_benchmark_entry(tmp_path: Path) -> None:
     assert "| `tests/benchmarks/test_x.py::test_episode[10]` | 280.00 ms | 28.00 ms | 5 |" in out
     # The tables make bench prints, from the same file: 1024 / 4e-4 against 1 / 1e-4 steps/s.
     assert "| 256.0x |" in out
-    assert (
-        summarise_data(json.loads(source.read_text()), "x").splitlines()[2:]
-        == (summarise(source).splitlines()[2:])
-    )
+    printed = summarise(source).splitlines()  # its first line names the file it read
+    assert "\n".join(printed[2:]) in out
     assert not TIME_OF_DAY.findall(out)
 
 

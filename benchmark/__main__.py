@@ -115,6 +115,11 @@ def main(argv: list[str] | None = None) -> int:
     st.add_argument("--results", default="results", type=results_root)
     st.add_argument("-v", "--verbose", action="store_true", help="one line per job")
     st.add_argument(
+        "--progress",
+        action="store_true",
+        help="how far each checkpointed job has trained (loads its checkpoint)",
+    )
+    st.add_argument(
         "--verify", action="store_true", help="check finished jobs' files against their SHA-256"
     )
     ro = sub.add_parser(

@@ -26,6 +26,7 @@ from benchmark.config import algo_config, parse_overrides
 from benchmark.diagnostics import diagnose, write_diagnosis
 from benchmark.episode_logs import write_episode_logs
 from benchmark.executors import make_executor
+from benchmark.job_progress import job_progress
 from benchmark.jobs import Job
 from benchmark.loop import LoopConfig, train
 from benchmark.references import reference_table, write_references
@@ -254,6 +255,11 @@ def cmd_status(args: argparse.Namespace) -> int:
                 saved = state != "done" and store.has_checkpoint(job)
                 note = "  (checkpoint: resumes from it)" if saved else ""
                 print(f"    {state:<11} {job.describe()}  {job.relpath()}{note}")
+        if args.progress:
+            for job, state in states:
+                line = job_progress(store, job) if state != "done" else None
+                if line is not None:
+                    print(f"    {state:<11} {job.describe()}: {line}")
         if args.verify:
             for job, state in states:
                 problems = store.verify(job) if state == "done" else []

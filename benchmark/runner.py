@@ -16,7 +16,7 @@ from typing import Any
 
 from benchmark.checkpoint import DEFAULT_EVERY_S
 from benchmark.executors import Executor
-from benchmark.jobs import Job
+from benchmark.jobs import Job, JobOutput
 from benchmark.store import ResultsStore
 
 POLL_S = 0.5
@@ -33,7 +33,8 @@ class RunReport:
     failed: list[tuple[Job, str]] = field(default_factory=list)
     wall_s: float = 0.0
     busy_s: float = 0.0
-    """Summed wall time of the jobs trained by this runner's workers."""
+    """Summed training time, in this run, of the jobs its workers trained (what a resumed job
+    trained before is not counted: :func:`trained_here`)."""
     workers: int = 1
 
     @property
@@ -52,6 +53,14 @@ class RunReport:
         if self.ran:
             text += f", {self.workers} workers busy {100 * self.utilisation:.0f}% of the time"
         return text
+
+
+def trained_here(output: JobOutput) -> float:
+    """The training time of a finished job's last run: its ``wall_s`` less what the runs
+    before a resume trained (a resumed job's ``wall_s`` sums every run), so a runner's busy
+    time counts only its own workers' time."""
+    before = float(output.segments[-1].get("before_s", 0.0)) if output.segments else 0.0
+    return output.wall_s - before
 
 
 def estimated_cost(job: Job) -> float:
@@ -159,7 +168,7 @@ def run_jobs(
                     else:
                         store.finish(job, output, executor.name, {"workers": executor.workers})
                         report.ran.append(job)
-                        report.busy_s += output.wall_s
+                        report.busy_s += trained_here(output)
                     finally:
                         store.unlock(job)
                     job_bar.update(1)

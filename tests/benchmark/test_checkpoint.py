@@ -19,6 +19,7 @@ import torch
 from benchmark import experiments
 from benchmark.checkpoint import CHECKPOINT_FILE, FORMAT, CheckpointPlan
 from benchmark.jobs import run_job
+from benchmark.runner import trained_here
 
 EXPERIMENT = """
 description = "checkpoint test"
@@ -117,8 +118,13 @@ def test_resuming_reports_the_episodes_already_trained(tmp_path: Path) -> None:
     plan = CheckpointPlan(tmp_path / CHECKPOINT_FILE, "job", every_s=1e-9)
     _stopped_at(config, plan, after=4)
     seen: list[int] = []
-    run_job(config, seen.append, checkpoint=CheckpointPlan(plan.path, "job", every_s=1e9))
+    out = run_job(config, seen.append, checkpoint=CheckpointPlan(plan.path, "job", every_s=1e9))
     assert seen == [2] * 10  # one call per episode of 2 seeds: the 3 restored, then 7
+    # a runner's busy time counts this run only: wall_s less the first run's training
+    before = out.segments[1]["before_s"]
+    assert before > 0 and trained_here(out) == out.wall_s - before
+    single = run_job(config)  # one run: all of its time
+    assert trained_here(single) == single.wall_s
 
 
 def test_no_checkpoint_written_before_its_interval(tmp_path: Path) -> None:

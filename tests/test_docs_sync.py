@@ -97,3 +97,32 @@ def test_experiments_error_example_is_the_loader_message(
     with pytest.raises(ConfigError) as error:
         experiments.load("bad.toml")
     assert shown == f"error: {error.value}"
+
+
+def _experiment_rows() -> dict[str, tuple[str, str]]:
+    """docs/experiments.md's table of experiments: name -> (jobs cell, seed-episodes cell)."""
+    rows = {}
+    for line in EXPERIMENTS_DOC.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and re.fullmatch(r"`\w+`", cells[0]):
+            rows[cells[0].strip("`")] = (cells[2], cells[3])
+    return rows
+
+
+def test_experiments_table_counts_are_the_loaders() -> None:
+    """Each row's jobs and leading seed-episode number are what `benchmark list` prints for
+    the experiment file (``commands._budget``), and every shipped experiment has a row."""
+    from benchmark.commands import _budget
+
+    rows = _experiment_rows()
+    assert set(rows) == set(experiments.available())
+    for name, (jobs, budget) in rows.items():
+        loaded = experiments.load(name).jobs()
+        assert int(jobs) == len(loaded), (name, jobs)
+        leading = re.match(r"[\d ]+", budget)
+        assert leading is not None, (name, budget)
+        doc = int(leading.group().replace(" ", ""))
+        listed = int(re.match(r"[\d,]+", _budget(loaded)).group().replace(",", ""))
+        assert doc == listed, (
+            f"docs/experiments.md, {name}: {doc:,} seed-episodes, list says {listed:,}"
+        )

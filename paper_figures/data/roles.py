@@ -82,6 +82,13 @@ PEER_HER_PDQN_ROLES = (
     Role("peer_her.pdqn_crash", "peer_her", "... with critic targets bootstrapped through crashes"),
 )
 """The same experiment's check on HER-PDQN of the difference that matters for HER-MP-DQN."""
+PEER_HER_NO_HER_ROLES = (
+    Role("peer_her.mpdqn_ours", "peer_her", "our MP-DQN on the simple task (peer_moving's)"),
+    Role(
+        "peer_her.mpdqn_crash", "peer_her", "... with critic targets bootstrapped through crashes"
+    ),
+)
+"""... and on MP-DQN without HER, the public code's third algorithm on that task."""
 STANDARD_PDQN = Role("standard.pdqn", "", "P-DQN on Platform or Goal")
 STANDARD_MPDQN = Role("standard.mpdqn", "", "MP-DQN on Platform or Goal")
 STANDARD_PADDPG = Role("standard.paddpg", "", "PA-DDPG on Platform or Goal")
@@ -114,6 +121,7 @@ ROLES: tuple[Role, ...] = (
     *PEER_ROLES,
     *PEER_HER_ROLES,
     *PEER_HER_PDQN_ROLES,
+    *PEER_HER_NO_HER_ROLES,
     *STANDARD_ROLES,
     *COMPARE_ROLES,
 )

@@ -5,7 +5,7 @@ HER-MP-DQN) and beside theirs (its committed HER-MP-DQN results), by the compari
 measure and rule (:mod:`paper_figures.verdicts.peer_comparison`): the final greedy success,
 the difference of the per-seed means with its 95% bootstrap CI, agree when it covers 0. A
 second group checks one of the choices on HER-PDQN, against peer_moving's HER-PDQN and their
-HER-PDQN (:data:`GROUPS`).
+HER-PDQN, a third on MP-DQN without HER (:data:`GROUPS`).
 
 A difference *explains* the gap to theirs when its run agrees with theirs while ours does
 not (:func:`finding`); peer.md's sections and the why section state it."""
@@ -18,9 +18,11 @@ from paper_figures.data.formatting import fmt_difference
 from paper_figures.data.load import Results
 from paper_figures.data.roles import (
     PEER_HER_MPDQN,
+    PEER_HER_NO_HER_ROLES,
     PEER_HER_PDQN,
     PEER_HER_PDQN_ROLES,
     PEER_HER_ROLES,
+    PEER_MPDQN,
     Role,
 )
 from paper_figures.verdicts.peer_comparison import (
@@ -63,9 +65,10 @@ class DifferenceGroup:
 GROUPS = (
     DifferenceGroup("HER-MP-DQN", PEER_HER_MPDQN, PEER_HER_ROLES),
     DifferenceGroup("HER-PDQN", PEER_HER_PDQN, PEER_HER_PDQN_ROLES),
+    DifferenceGroup("MP-DQN", PEER_MPDQN, PEER_HER_NO_HER_ROLES),
 )
 """The sections of peer.md's last part: the full search on HER-MP-DQN (the public code's best
-algorithm on this task), then its finding checked on HER-PDQN."""
+algorithm on this task), then its finding checked on HER-PDQN and on MP-DQN without HER."""
 
 
 def difference_rows(results: Results, group: DifferenceGroup = GROUPS[0]) -> list[DifferenceRow]:

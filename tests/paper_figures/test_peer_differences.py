@@ -13,7 +13,12 @@ import pytest
 
 from benchmark import experiments, outside
 from paper_figures.data.load import load_results
-from paper_figures.data.roles import PEER_HER_PDQN_ROLES, PEER_HER_ROLES, Role
+from paper_figures.data.roles import (
+    PEER_HER_NO_HER_ROLES,
+    PEER_HER_PDQN_ROLES,
+    PEER_HER_ROLES,
+    Role,
+)
 from paper_figures.tables.peer_table import write_peer
 from paper_figures.verdicts.peer_comparison import AGREE, LOWER
 from paper_figures.verdicts.peer_differences import (
@@ -47,12 +52,13 @@ def _run(root: Path, label: str, role: str, final: float) -> None:
 
 def test_the_roles_are_the_experiment_files_runs_in_order() -> None:
     exp = experiments.load("peer_her")
-    roles = [*PEER_HER_ROLES, *PEER_HER_PDQN_ROLES]
+    roles = [*PEER_HER_ROLES, *PEER_HER_PDQN_ROLES, *PEER_HER_NO_HER_ROLES]
     assert [list(r.roles) for r in exp.runs] == [[role.name] for role in roles]
     hashes = {j.label: j.hash for j in exp.jobs()}
     moving = {j.label: j.hash for j in experiments.load("peer_moving").jobs()}
     assert hashes["ours"] == moving["HER-MP-DQN"]  # copied from peer_moving, not retrained
     assert hashes["HER-PDQN"] == moving["HER-PDQN"]
+    assert hashes["MP-DQN"] == moving["MP-DQN"]
     assert len(set(hashes.values())) == len(hashes)
 
 
@@ -95,7 +101,8 @@ def test_the_her_pdqn_check_is_against_their_her_pdqn(tmp_path: Path, theirs: Pa
     0.08 does not; the HER-MP-DQN section, none of whose runs is in the store, is left out."""
     root = tmp_path / "store"
     shutil.copytree(theirs, root)
-    labels = [r.label for r in experiments.load("peer_her").runs][len(PEER_HER_ROLES) :]
+    n = len(PEER_HER_ROLES)
+    labels = [r.label for r in experiments.load("peer_her").runs][n : n + 2]
     for label, role, final in zip(labels, PEER_HER_PDQN_ROLES, (0.08, 0.72), strict=True):
         _run(root, label, role.name, final)
     rows = {r.role.name: r for r in difference_rows(load_results(root), GROUPS[1])}
@@ -108,6 +115,28 @@ def test_the_her_pdqn_check_is_against_their_her_pdqn(tmp_path: Path, theirs: Pa
     assert "## Which difference matters (HER-PDQN, simple task)" in md
     assert "(its HER-PDQN, 7 seeds)" in md and "(HER-MP-DQN, simple task)" not in md
     assert "agreeing with theirs where ours does not: HER-PDQN bootstrapped crashes (" in md
+
+
+def test_the_mpdqn_check_is_against_their_mpdqn(tmp_path: Path, theirs: Path) -> None:
+    """Their MP-DQN's final greedy success is 0.412 (7 seeds, 0.16-0.67): a run at 0.40
+    agrees, ours at 0.02 does not; the section names their MP-DQN."""
+    root = tmp_path / "store"
+    shutil.copytree(theirs, root)
+    n = len(PEER_HER_ROLES) + len(PEER_HER_PDQN_ROLES)
+    labels = [r.label for r in experiments.load("peer_her").runs][n:]
+    for label, role, final in zip(labels, PEER_HER_NO_HER_ROLES, (0.02, 0.40), strict=True):
+        write_job(
+            root, "peer_her", MOVING, label, list(range(10)), algo="mpdqn", her=None,
+            success=lambda s, e, f=final: 0.0 if e < 2000 else round(f - 0.01 * (s - 4.5), 3),
+            episodes=2000, eval_every=500, roles=[role.name],
+        )  # fmt: skip
+    rows = difference_rows(load_results(root), GROUPS[2])
+    assert [r.role for r in rows] == list(PEER_HER_NO_HER_ROLES)
+    assert [r.verdict for r in rows] == [LOWER, AGREE]
+    md = write_peer(load_results(root), tmp_path / "tables")[0].read_text()
+    section = md.split("## Which difference matters (MP-DQN, simple task)")[1]
+    assert "(its MP-DQN, 7 seeds)" in section
+    assert "agreeing with theirs where ours does not: MP-DQN bootstrapped crashes (" in section
 
 
 def _ci(x: float | None) -> tuple[float, float, float] | None:

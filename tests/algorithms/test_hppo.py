@@ -190,7 +190,7 @@ def test_continuous_log_prob_uses_the_chosen_actions_parameters_only() -> None:
     """The paper's r^c: the parameters of the actions not taken do not enter the ratio (HyAR's
     code sums all of them)."""
     mask = torch.tensor([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0]])  # action 0: params 0-1, action 1: 2
-    logits, mean = torch.zeros(1, 2, 2), torch.zeros(1, 2, 3)
+    logits, mean = torch.tensor([[[0.0, 1.0], [0.0, 1.0]]]), torch.zeros(1, 2, 3)
     log_std = torch.full((1, 1, 3), -0.5)
     k = torch.tensor([[0, 1]])
     u = torch.tensor([[[0.3, -0.2, 0.9], [0.5, 0.5, -0.4]]])
@@ -202,7 +202,9 @@ def test_continuous_log_prob_uses_the_chosen_actions_parameters_only() -> None:
     normal = torch.distributions.Normal(0.0, math.exp(-0.5))
     expected = [normal.log_prob(u[0, 0, :2]).sum(), normal.log_prob(u[0, 1, 2])]
     assert torch.allclose(a.logp_continuous[0], torch.stack(expected))
-    assert torch.allclose(a.logp_discrete, torch.full((1, 2), math.log(0.5)))
+    # softmax of (0, 1): the chosen action's probability, action 0 then action 1
+    p1 = 1.0 / (1.0 + math.exp(-1.0))
+    assert torch.allclose(a.logp_discrete, torch.tensor([[math.log(1.0 - p1), math.log(p1)]]))
 
 
 def test_update_waits_for_a_complete_rollout_and_n_zero_never_updates() -> None:

@@ -67,6 +67,8 @@ def test_the_time_left_at_the_rate_so_far() -> None:
     assert steps.endswith("about 2.33 h more at its rate so far")
     start = progress_text(_state(0, 0.0), {"episodes": 10})  # nothing to go on yet
     assert start == "episode 0 of 10, 0.00 h trained"
+    last = progress_text(_state(10, 3600.0), {"episodes": 10})  # all done: no time left
+    assert last.endswith("mean success 0.500") and "more" not in last
 
 
 def test_a_budget_in_env_steps_counts_the_least_member(tmp_path: Path) -> None:

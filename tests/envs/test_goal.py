@@ -228,7 +228,8 @@ def test_hundredth_step_simulates_nothing_and_returns_minus_the_distance() -> No
     before = batch.snapshot(0)
     _, reward, terminated, truncated, info = env.step(_shoot(1, 0.0))
     after = batch.snapshot(0)
-    assert after.pop("time") == 100 and before.pop("time") == 99
+    before.pop("time")  # set to 99 above
+    assert after.pop("time") == 100
     assert after == before and info["substeps"] == 0
     # The sign quirk: 7.01 - y = 7.01 + 9 (|y| - 7.01 = 1.99 was presumably meant).
     assert (reward, terminated, truncated) == (-(7.01 - -9.0), False, False)

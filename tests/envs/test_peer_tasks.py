@@ -122,7 +122,6 @@ def test_recorded_peer_episodes_replay_step_for_step(env_id: str) -> None:
         obs, _ = env.reset(seed=ep["episode"], options={"state": ep["start"]})
         _close(obs["observation"], ep["reset_observation"], f"episode {ep['episode']} reset")
         task = env.unwrapped.task
-        steps = len(ep["actions"])
         recorded = zip(ep["actions"], ep["observation"], strict=True)
         for t, ((k, p0, p1), peer_ob) in enumerate(recorded):
             where = f"episode {ep['episode']} step {t + 1}"
@@ -140,7 +139,7 @@ def test_recorded_peer_episodes_replay_step_for_step(env_id: str) -> None:
                 peer_dg[2] = 0.0
                 assert info["caught"] == (peer_ob[10] == 1), where
             assert compute_reward(obs["achieved_goal"], peer_dg, info) == ep["compute_reward"][t]
-        assert t + 1 == steps
+        assert terminated or truncated, f"episode {ep['episode']}: the recording ends early"
         kind = {
             "success": terminated and info["is_success"],
             "out_of_field": terminated and info["crashed"],
@@ -453,6 +452,16 @@ def test_moving_endings() -> None:
         assert (reward, terminated, truncated) == (-1.0, False, False)
     _, reward, terminated, truncated, info = env.step(full)
     assert (reward, terminated, truncated, info["is_success"]) == (0.0, True, True, True)
+    # At exactly the radius: in the target by the flag (d <= 0.1), not a success (d < 0.1).
+    obs, _ = env.reset(seed=0, options={"state": {**start, "target": (0.1, 0.0)}})
+    assert (obs["observation"][7], obs["observation"][8]) == (0.1, 1.0)
+    obs, reward, terminated, _, info = env.step(rest)
+    assert (reward, terminated, info["is_success"], obs["observation"][8]) == (
+        -1.0,
+        False,
+        False,
+        1,
+    )
     # Truncation after exactly 200 steps.
     env.reset(seed=0, options={"state": {**start, "target": (0.5, 0.5)}})
     steps = 0
@@ -505,9 +514,10 @@ def test_catching_endings() -> None:
     env.reset(seed=0, options={"state": start})
     obs, *_ = env.step((0, _params(CATCHING, -1.0, 0.0)))
     assert obs["observation"][2] == -0.5 and obs["observation"][0] < 0.9
-    # A catch out of reach does nothing and does not move the agent.
+    # A catch out of reach does nothing and does not move the agent (its speed is -0.5).
+    x_before = float(obs["observation"][0])
     obs, _, _, _, info = env.step((CATCH, _params(CATCHING, 0.0, 0.0)))
-    assert not info["caught"] and obs["observation"][0] == env.unwrapped.task.x[0]
+    assert not info["caught"] and obs["observation"][0] == x_before
     # Delivery: the reference controller, from catch to target.
     env.reset(seed=0, options={"state": start})
     for _ in range(100):

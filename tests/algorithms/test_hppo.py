@@ -111,6 +111,7 @@ def test_state_round_trip_continues_exactly() -> None:
     blob.seek(0)
     restored = Trainer(PLATFORM, HPPO, config, [0, 1], LOOP)
     restored.agent.load_state_dict(torch.load(blob, weights_only=True))
+    steps_at_restore = agent.actor_opt.member_steps.copy()
     for episode in range(4, 8):
         for t in (trainer, restored):
             t.train_episode(episode)
@@ -118,6 +119,7 @@ def test_state_round_trip_continues_exactly() -> None:
         a, b = _member_state(agent, m), _member_state(restored.agent, m)
         assert all(torch.equal(value, b[key]) for key, value in a.items())
     assert np.array_equal(agent.actor_opt.member_steps, restored.agent.actor_opt.member_steps)
+    assert np.all(agent.actor_opt.member_steps > steps_at_restore)  # both trained on after it
     trainer.close()
     restored.close()
 

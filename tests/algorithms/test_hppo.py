@@ -231,6 +231,26 @@ def test_update_waits_for_a_complete_rollout_and_n_zero_never_updates() -> None:
     trainer.close()
 
 
+def _three_episodes(rollout_steps: int) -> tuple[Trainer, int]:
+    trainer = Trainer(
+        PLATFORM, HPPO, dataclasses.replace(SMALL, rollout_steps=rollout_steps), [0], LOOP
+    )
+    for _ in range(3):
+        trainer.agent.store_episode(trainer.collect(trainer.agent.episodes).transitions)
+    return trainer, int(trainer.agent.buffered_steps()[0])
+
+
+def test_a_rollout_of_exactly_rollout_steps_is_complete() -> None:
+    """The same three episodes (seed 0) against a rollout length of their steps and one more."""
+    probe, n = _three_episodes(10**6)
+    probe.close()
+    for rollout_steps, updated in ((n, 1.0), (n + 1, 0.0)):
+        trainer, buffered = _three_episodes(rollout_steps)
+        assert buffered == n
+        assert trainer.agent.update(1)["updated"][0] == updated, rollout_steps
+        trainer.close()
+
+
 def test_divergence_is_detected_and_reported() -> None:
     """Rates that blow the networks up mark the members diverged; training goes on."""
     config = dataclasses.replace(SMALL, lr_actor=1e12, lr_critic=1e12, grad_clip=1e12)

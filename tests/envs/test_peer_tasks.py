@@ -370,6 +370,27 @@ def test_goal_functions_equal_step(env_id: str, options: dict[str, Any]) -> None
     np.testing.assert_array_equal(compute_reward(ag, ag, None), 0.0)
 
 
+@pytest.mark.parametrize(
+    ("goods", "target", "caught", "delivered"),
+    [
+        ((0.09, 0.0), (0.6, 0.0), True, False),  # a catch at exactly its radius, 0.09
+        ((0.0901, 0.0), (0.6, 0.0), False, False),  # ... and just beyond it
+        ((0.0, 0.0), (0.6, 0.0), False, False),  # 0 < d: not on the goods itself
+        ((0.08, 0.0), (-0.06, 0.0), True, True),  # delivered at exactly 0.06, on the catch step
+        ((0.08, 0.0), (-0.0601, 0.0), True, False),  # ... and not just beyond it
+    ],
+)
+def test_catching_radii_at_their_bounds(goods, target, caught, delivered) -> None:
+    """The catch needs 0 < d <= 0.09 from the agent; the caught goods (at the agent's centre)
+    is delivered at d <= 0.06 from the target."""
+    env = gym.make(CATCHING)
+    start = {"position": (0.0, 0.0), "heading": 0.0, "goods": goods, "target": target}
+    env.reset(seed=0, options={"state": start})
+    _, reward, terminated, _, info = env.step((CATCH, _params(CATCHING, 0.0, 0.0)))
+    assert (info["caught"], info["is_success"], terminated) == (caught, delivered, delivered)
+    assert reward == (0.0 if delivered else -1.0)
+
+
 def test_catching_goal_switch_and_stage() -> None:
     env = gym.make(CATCHING)
     start = {"position": (0.0, 0.0), "heading": 0.0, "goods": (0.08, 0.0), "target": (0.6, 0.0)}

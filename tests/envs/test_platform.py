@@ -242,6 +242,9 @@ def test_enemies_frozen_and_first_update_turns_round() -> None:
 
 
 def test_success_counts_in_mid_air() -> None:
+    """The recorded episode that reaches the end does so in mid-air (y > 40, the platforms'
+    top), so the replay above, which checks our termination step for step, covers a success
+    in the air: this checks that the recording holds that case, it does not run the env."""
     episode = next(e for e in EPISODES if e["ending"] == "end")
     assert episode["steps"][-1]["state"]["player_position"][1] > 40.0
 

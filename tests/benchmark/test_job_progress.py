@@ -44,7 +44,13 @@ def test_the_line_is_the_checkpoints_state(tmp_path: Path) -> None:
     success = float(np.mean(state.eval_rows[-1]["success_rate"]))
     assert f"last evaluation after episode 4: mean success {success:.3f}" in line
     assert "env steps" not in line  # its budget is in episodes
-    assert f"{state.wall[-1] / 3600:.2f} h trained" in line
+    # The hours come from the state's wall times: set them to 90 minutes for episode 5.
+    path = store.job_dir(job) / CHECKPOINT_FILE
+    payload = torch.load(path, weights_only=False)
+    payload["state"].wall[-1] = 5400.0
+    torch.save(payload, path)
+    line = job_progress(store, job)
+    assert "1.50 h trained" in line and line.endswith("about 1.50 h more at its rate so far")
 
 
 def _state(episode: int, wall_s: float, collected=(0,), success=(0.25, 0.75)):

@@ -36,6 +36,7 @@ from paper_figures.verdicts.peer_differences import (
     describe,
     difference_rows,
     finding,
+    run_label,
 )
 
 PEER_COLUMNS = [
@@ -142,7 +143,7 @@ def differences_markdown(rows: Sequence[DifferenceRow], group: DifferenceGroup =
     """A section of peer.md that locates a disagreement, one difference at a time."""
     table = [
         [
-            r.run.ref.label if not isinstance(r.run, str) else r.role.name,
+            run_label(r),
             r.role.what,
             _side_cells(r.run),
             fmt_difference(r.versus_ours),

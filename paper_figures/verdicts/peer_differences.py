@@ -113,7 +113,8 @@ def finding(rows: list[DifferenceRow], group: DifferenceGroup) -> Finding | None
     return Finding(group, ours, explains, nearest)
 
 
-def _label(row: DifferenceRow) -> str:
+def run_label(row: DifferenceRow) -> str:
+    """The run's label, or its role's name when the run is missing."""
     return row.role.name if isinstance(row.run, str) else row.run.ref.label
 
 
@@ -124,7 +125,7 @@ def describe(f: Finding) -> str:
         return f"{ours}, no gap to explain"
     if f.explains:
         runs = "; ".join(
-            f"{_label(r)} ({fmt_difference(r.versus_theirs)}; against ours "
+            f"{run_label(r)} ({fmt_difference(r.versus_theirs)}; against ours "
             f"{fmt_difference(r.versus_ours)})"
             for r in f.explains
         )
@@ -134,6 +135,6 @@ def describe(f: Finding) -> str:
     r = f.nearest
     return (
         f"{ours}; no run with one of the public code's choices agrees with theirs, the "
-        f"nearest is {_label(r)}: {r.verdict} ({fmt_difference(r.versus_theirs)}; against "
+        f"nearest is {run_label(r)}: {r.verdict} ({fmt_difference(r.versus_theirs)}; against "
         f"ours {fmt_difference(r.versus_ours)})"
     )

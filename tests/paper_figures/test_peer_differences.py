@@ -41,12 +41,12 @@ def theirs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
-def _run(root: Path, label: str, role: str, final: float) -> None:
+def _run(root: Path, label: str, role: str, final: float, her=("future", 4, "store")) -> None:
     """A peer_her run: final greedy success ``final - 0.01 (seed - 4.5)`` after 2000."""
     write_job(
         root, "peer_her", MOVING, label, list(range(10)),
         success=lambda s, e: 0.0 if e < 2000 else round(final - 0.01 * (s - 4.5), 3),
-        episodes=2000, eval_every=500, algo="mpdqn", her=("future", 4, "store"), roles=[role],
+        episodes=2000, eval_every=500, algo="mpdqn", her=her, roles=[role],
     )  # fmt: skip
 
 
@@ -125,11 +125,7 @@ def test_the_mpdqn_check_is_against_their_mpdqn(tmp_path: Path, theirs: Path) ->
     n = len(PEER_HER_ROLES) + len(PEER_HER_PDQN_ROLES)
     labels = [r.label for r in experiments.load("peer_her").runs][n:]
     for label, role, final in zip(labels, PEER_HER_NO_HER_ROLES, (0.02, 0.40), strict=True):
-        write_job(
-            root, "peer_her", MOVING, label, list(range(10)), algo="mpdqn", her=None,
-            success=lambda s, e, f=final: 0.0 if e < 2000 else round(f - 0.01 * (s - 4.5), 3),
-            episodes=2000, eval_every=500, roles=[role.name],
-        )  # fmt: skip
+        _run(root, label, role.name, final, her=None)
     rows = difference_rows(load_results(root), GROUPS[2])
     assert [r.role for r in rows] == list(PEER_HER_NO_HER_ROLES)
     assert [r.verdict for r in rows] == [LOWER, AGREE]

@@ -85,7 +85,10 @@ def test_replays_the_recorded_episode(episode: dict) -> None:
         draws += step["draws"]
         assert_draws(env.unwrapped.np_random, seed, draws, "uniform", where)
         total += reward
-    assert len(episode["steps"]) == episode["length"]
+    # the recording ends where the original episode ended: ours must end there too
+    assert terminated or truncated, (
+        f"episode {episode['episode']}: still running after the last step"
+    )
     np.testing.assert_allclose(total, episode["return"], rtol=STATE_RTOL)
     expected_info = {
         "goal": {"is_success": True, "crashed": False, "caught": False},

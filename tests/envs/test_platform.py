@@ -75,7 +75,10 @@ def test_replays_the_recorded_episode(episode: dict) -> None:
         draws += step["draws"]
         assert_draws(env.unwrapped.np_random, seed, draws, "normal", where)
         total += reward
-    assert len(episode["steps"]) == episode["length"]
+    # the recording ends where the original episode ended: ours must end there too
+    assert terminated or truncated, (
+        f"episode {episode['episode']}: still running after the last step"
+    )
     np.testing.assert_allclose(total, episode["return"], rtol=STATE_RTOL)
     # The return telescopes to the final x / 1035 (no death penalty).
     np.testing.assert_allclose(total, batch.pos[0, 0] / 1035.0, rtol=STATE_RTOL)

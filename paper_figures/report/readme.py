@@ -13,8 +13,9 @@
 - ``multi_agent``: ``tables/multi_agent.md`` without its title (team / individual success,
   collision rate per run), or a note that there are no multi-UAV results yet;
 - ``reproduce``: seed-episodes and summed job wall time per experiment, from the manifests;
-- ``timing``: the machine and the wall time of every ``benchmark run`` and ``rollouts`` into
-  the results root, from its ``run_log.jsonl`` (:func:`paper_figures.report.report.runs_table`).
+- ``timing``: the machine and the wall time of every ``benchmark run`` and ``rollouts`` that
+  made the results root's jobs, from its ``run_log.jsonl``
+  (:func:`paper_figures.report.report.run_log`, :func:`~paper_figures.report.report.runs_table`).
 """
 
 from __future__ import annotations

@@ -145,18 +145,50 @@ def _commit_state(runs: pd.DataFrame) -> list[str]:
 
 
 def run_log(root: Path) -> list[dict]:
-    """The entries of ``<results>/run_log.jsonl`` (one per ``benchmark run``), oldest first."""
+    """The entries of ``<results>/run_log.jsonl`` (one per ``benchmark run`` or ``rollouts``)
+    that made the store's jobs, oldest first: an entry stays if its commit is one at which a
+    finished job trained (its manifest's commit or a segment's, :func:`job_commits`) and, for
+    a run, if it trained or copied a job. So a log carried over from an earlier run of the
+    store (other commits, other jobs) and runs that found every job done are left out. A store
+    without job manifests keeps every entry: there is nothing to match them against."""
     path = root / "run_log.jsonl"
     if not path.is_file():
         return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    entries = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    commits = job_commits(root)
+    if not commits:
+        return entries
+    return [e for e in entries if _commit(e) in commits and _did_something(e)]
+
+
+def job_commits(root: Path) -> set[str]:
+    """Every commit at which a finished job of the store trained: each manifest's commit and
+    the commit of each of its segments (a resumed job trained at several)."""
+    commits = set()
+    for path in root.glob("runs/*/*/*/*/manifest.json"):
+        manifest = json.loads(path.read_text())
+        for part in [manifest, *manifest.get("segments", [])]:
+            commits.add(_commit(part))
+    return commits - {""}
+
+
+def _commit(record: dict) -> str:
+    return str((record.get("git") or {}).get("commit") or "")
+
+
+def _did_something(entry: dict) -> bool:
+    if entry.get("command", "run") != "run" or "ran" not in entry:
+        return True  # rollouts, and older logs that did not count jobs
+    return entry["ran"] + entry.get("copied", 0) > 0
 
 
 def runs_table(entries: list[dict]) -> str:
     """One row per logged ``benchmark run`` / ``rollouts``: command, experiments, the date it
     started (the log has the time; the report gives the day), wall time, workers, share of
     the workers' time spent training (busy), seed-episodes trained (copied jobs not counted)
-    and commit; a last row sums the wall times."""
+    and commit; a last row sums the wall times. A busy share over 100% cannot be a share of
+    the run's own time (logs written before a resumed job's busy time counted only what the
+    run itself trained also counted its earlier runs), so it is shown as "-" with a note."""
     header = ["command", "experiments", "date", "wall time", "workers", "busy"]
     header += ["seed-episodes", "commit"]
     rows = []
@@ -171,14 +203,25 @@ def runs_table(entries: list[dict]) -> str:
                 str(e["started"])[:10],
                 f"{e['wall_s'] / 60:.1f} min",
                 str(e.get("workers", 1)),
-                f"{100 * e['utilisation']:.0f}%" if is_run else "-",
+                _busy(e) if is_run else "-",
                 f"{e['seed_episodes_trained']:,}" if is_run else "-",
                 commit,
             ]
         )
     total = sum(e["wall_s"] for e in entries) / 60
     rows.append(["all", "", "", f"{total:.1f} min", "", "", "", ""])
-    return markdown_table(header, rows)
+    table = markdown_table(header, rows)
+    if any(e.get("utilisation", 0.0) > 1.0 for e in entries):
+        table += (
+            '\n\nBusy "-": the logged share was over 100%, counting the earlier runs of jobs'
+            " this run resumed (a log written before only a run's own share was counted)."
+        )
+    return table
+
+
+def _busy(entry: dict) -> str:
+    share = entry["utilisation"]
+    return "-" if share > 1.0 else f"{100 * share:.0f}%"
 
 
 def machine(entries: list[dict]) -> str:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from paper_figures.data.load import load_results
 from paper_figures.report.readme import update_readme
-from paper_figures.report.report import code_state, provenance, runs_section
+from paper_figures.report.report import code_state, provenance, run_log, runs_section
 from tests.helpers.synthetic_store import paper_like_store, write_job
 
 CLEAN = "0123456789abcdef0123456789abcdef01234567"
@@ -75,11 +75,55 @@ def test_runs_section_from_the_run_log(tmp_path: Path) -> None:
     assert "| rollouts |  | 2026-12-15 | 1.5 min | 1 | - | - | 0123456789ab |" in text
     assert "| all |  |  | 11.5 min |" in text
     assert "on Test CPU, 2 CPUs, Linux-test" in text
+    assert "over 100%" not in text
+    # a share over 100% (an old log's count of a resumed job) is no share: "-" and a note
+    over = [{**entry, "utilisation": 1.0 + 1e-9}, {**entry, "utilisation": 1.0}]
+    (tmp_path / "run_log.jsonl").write_text("\n".join(json.dumps(e) for e in over) + "\n")
+    text = runs_section(tmp_path)
+    assert "| 5.0 min | 2 | - | 20,000 |" in text and "| 5.0 min | 2 | 100% | 20,000 |" in text
+    assert 'Busy "-": the logged share was over 100%' in text
+    (tmp_path / "run_log.jsonl").write_text("\n".join(lines) + "\n")
     readme = tmp_path / "README.md"
     readme.write_text("intro\n<!-- timing:start -->\nold\n<!-- timing:end -->\nend\n")
     assert update_readme(tmp_path, readme) == ["timing"]
     body = readme.read_text()
     assert "old" not in body and f"| run {row}" in body and "Test CPU, 2 CPUs" in body
+
+
+def test_the_run_log_keeps_the_runs_that_made_the_jobs(tmp_path: Path) -> None:
+    """Entries at a commit no finished job trained at (a log carried over from an earlier
+    run of the store) and runs that trained and copied nothing are left out; a commit seen
+    only in a resumed job's earlier segment counts."""
+    resumed = "e" * 40
+    write_job(
+        tmp_path,
+        "fig3",
+        "PAMDP/UAVNav-v0",
+        "HER-PDQN",
+        [0, 1],
+        success=lambda s, e: 0.5,
+        extra_manifest={
+            "git": {"commit": CLEAN, "dirty": False},
+            "segments": [{"git": {"commit": resumed}}, {"git": {"commit": CLEAN}}],
+        },
+    )
+
+    def entry(commit: str, ran: int, copied: int = 0, **extra: object) -> dict:
+        git = {"commit": commit, "dirty": False}
+        return {"command": "run", "git": git, "ran": ran, "copied": copied, **extra}
+
+    log = [
+        entry("a" * 40, ran=5, experiments="old"),  # another store's commit
+        entry(resumed, ran=1, experiments="first"),  # the resumed job's first segment
+        entry(CLEAN, ran=0, experiments="nothing"),  # every job already done
+        entry(CLEAN, ran=0, copied=1, experiments="copied"),  # copied one: kept
+        entry(CLEAN, ran=1, experiments="last"),
+        {"command": "rollouts", "git": {"commit": CLEAN}, "experiments": "rollouts"},
+        {"command": "rollouts", "git": {"commit": "a" * 40}, "experiments": "old rollouts"},
+    ]
+    (tmp_path / "run_log.jsonl").write_text("\n".join(json.dumps(e) for e in log) + "\n")
+    kept = [e["experiments"] for e in run_log(tmp_path)]
+    assert kept == ["first", "copied", "last", "rollouts"]
 
 
 def test_generated_outputs_do_not_make_the_code_dirty(tmp_path: Path) -> None:

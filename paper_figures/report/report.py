@@ -235,13 +235,13 @@ def machine(entries: list[dict]) -> str:
 
 def runs_section(root: Path) -> str:
     """The wall time, worker count and core utilisation of every ``benchmark run`` and
-    ``benchmark rollouts`` into the store."""
+    ``benchmark rollouts`` that made the store's jobs (:func:`run_log`)."""
     entries = run_log(root)
     if not entries:
         return ""
     return (
-        "## Runs\n\nEvery `python -m benchmark run` and `rollouts` into this store "
-        f"(`run_log.jsonl`), on {machine(entries)}.\n\n" + runs_table(entries)
+        "## Runs\n\nEvery `python -m benchmark run` and `rollouts` that made this store's "
+        f"jobs (`run_log.jsonl`), on {machine(entries)}.\n\n" + runs_table(entries)
     )
 
 

@@ -213,8 +213,8 @@ def runs_table(entries: list[dict]) -> str:
     table = markdown_table(header, rows)
     if any(e.get("utilisation", 0.0) > 1.0 for e in entries):
         table += (
-            '\n\nBusy "-": the logged share was over 100%, counting the earlier runs of jobs'
-            " this run resumed (a log written before only a run's own share was counted)."
+            '\nBusy "-": the logged share was over 100%, counting the earlier runs of jobs'
+            " this run resumed (a log written before only a run's own share was counted).\n"
         )
     return table
 

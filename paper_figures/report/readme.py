@@ -21,6 +21,7 @@
 from __future__ import annotations
 
 import json
+import posixpath
 import re
 from pathlib import Path
 
@@ -44,6 +45,8 @@ experiment but ``multi_agent`` is shown."""
 REPRODUCE_EXPERIMENTS = ("fig3", "fig4", "obstacles", "baselines", "multi_agent")
 """What ``make reproduce`` trains (the Makefile's EXPERIMENTS); other experiments in the
 results root (e.g. a sweep) are left out of the README's cost table."""
+TABLES_FROM_README = "results/tables"
+"""Where the tables lie, seen from the README (the repository root)."""
 MULTI_AGENT = "multi_agent"
 """Its own section (team and individual success); never in the summary."""
 
@@ -75,21 +78,37 @@ def _without_title(path: Path) -> str:
 
 
 def _linked_table(root: Path, name: str) -> str | None:
-    """``tables/<name>.md`` without its title, then a link to it; None if it is not there."""
+    """``tables/<name>.md`` without its title, its relative links made relative to the README
+    (:func:`_from_readme`), then a link to it; None if it is not there."""
     path = root / "tables" / f"{name}.md"
     if not path.is_file():
         return None
     return (
-        _without_title(path)
+        _from_readme(_without_title(path))
         + f"\n\nAs a file: [results/tables/{name}.md](results/tables/{name}.md)."
     )
+
+
+def _from_readme(text: str) -> str:
+    """``text`` of a file in ``results/tables/`` with each relative link target rewritten to
+    hold from the repository root, where the README is (``published.md`` becomes
+    ``results/tables/published.md``, ``../../docs/x.md`` becomes ``docs/x.md``); absolute
+    addresses and anchors are left alone."""
+
+    def rewrite(match: re.Match[str]) -> str:
+        target = match.group(1)
+        if re.match(r"[a-z][a-z0-9+.-]*:|/|#", target):
+            return match.group(0)
+        return f"]({posixpath.normpath(posixpath.join(TABLES_FROM_README, target))})"
+
+    return re.sub(r"\]\(([^)\s]+)\)", rewrite, text)
 
 
 def why_section(root: Path) -> str:
     path = root / "tables" / "why.md"
     if not path.is_file():
         return "No `tables/why.md` yet (run `python -m paper_figures tables`)."
-    return _without_title(path)
+    return _from_readme(_without_title(path))
 
 
 def summary_section(root: Path) -> str:

@@ -192,10 +192,10 @@ def comparison_markdown(rows: Sequence[Sequence[Cell]]) -> str:
         "the published protocol that column runs.",
     ]
     if sources:
-        notes.append(
-            "Published: " + "; ".join(sources) + ", at the same protocol; the verdicts are in "
-            "[published.md](published.md)."
-        )
+        # a verdict needs our number beside the published one: only then is there one to link
+        judged = any(c.published and c.values is not None for row in rows for c in row)
+        where = "; the verdicts are in [published.md](published.md)." if judged else "."
+        notes.append("Published: " + "; ".join(sources) + ", at the same protocol" + where)
     if any(c.short for row in rows for c in row):
         notes.append(
             "short: the run trained less than the column's budget on its shortest seed (a "

@@ -5,6 +5,7 @@ empty cell saying why."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -13,7 +14,7 @@ import pytest
 from benchmark import experiments
 from paper_figures.data.load import load_results
 from paper_figures.data.roles import COMPARE_ROLES
-from paper_figures.report.readme import summary_section
+from paper_figures.report.readme import _from_readme, summary_section
 from paper_figures.tables.all_tables import write_tables
 from paper_figures.tables.comparison_table import COLUMNS, comparison_cells
 from tests.helpers.synthetic_store import write_job
@@ -92,6 +93,31 @@ def test_the_table_and_the_readme_summary(tmp_path: Path) -> None:
     assert summary.startswith("| algorithm |")  # the comparison leads the summary
     link = "As a file: [results/tables/comparison.md](results/tables/comparison.md)."
     assert f"{link} Every run, experiment by experiment:" in summary
+    # the table's link to the verdicts holds from results/tables/ and, in the README, from the
+    # root; the file it names is written
+    assert "the verdicts are in [published.md](published.md)." in md
+    assert "the verdicts are in [published.md](results/tables/published.md)." in summary
+    assert (tmp_path / "tables" / "published.md").is_file()
+
+
+def test_no_link_to_verdicts_when_no_published_cell_has_our_number(tmp_path: Path) -> None:
+    _store(tmp_path)
+    shutil.rmtree(tmp_path / "runs" / "standard_hyar")
+    write_tables(load_results(tmp_path))
+    md = (tmp_path / "tables" / "comparison.md").read_text()
+    assert "Published: HyAR" in md and "at the same protocol." in md
+    assert "published.md" not in md
+
+
+def test_readme_links_are_rewritten_from_the_tables_folder() -> None:
+    text = (
+        "[a](published.md) [b](../../docs/x.md) [c](../../paper_figures/output/f.png) "
+        "[d](https://example.org/p.md) [e](#anchor) [f](/abs.md)"
+    )
+    assert _from_readme(text) == (
+        "[a](results/tables/published.md) [b](docs/x.md) [c](paper_figures/output/f.png) "
+        "[d](https://example.org/p.md) [e](#anchor) [f](/abs.md)"
+    )
 
 
 def test_a_run_short_of_the_budget_is_marked_and_not_set_beside_the_published(

@@ -12,9 +12,12 @@ from paper_figures.data.formatting import csv_text, env_name, fmt, markdown_tabl
 from paper_figures.data.load import Results
 from paper_figures.verdicts.published_comparison import (
     RULE,
+    Ours,
     Published,
     PublishedRow,
+    UnpublishedRow,
     published_rows,
+    unpublished_rows,
 )
 
 STANDARD_ENVS = ("PAMDP/Platform-v0", "PAMDP/Goal-v0")
@@ -34,7 +37,10 @@ PUBLISHED_HEADER = [
 
 
 def _ours_cell(row: PublishedRow) -> str:
-    o = row.ours
+    return _ours_text(row.ours)
+
+
+def _ours_text(o: Ours | str) -> str:
     if isinstance(o, str):
         return f"- ({o})"
     mean, lo, hi = o.ci
@@ -101,13 +107,32 @@ def published_markdown(rows: Sequence[PublishedRow]) -> str:
     return markdown_table(PUBLISHED_HEADER, display_rows(rows)) + "\n" + notes + "\n"
 
 
+UNPUBLISHED_HEADER = ["protocol", "env", "algorithm", PUBLISHED_HEADER[3]]
+
+
+def unpublished_markdown(rows: Sequence[UnpublishedRow]) -> str:
+    """Our runs under a published protocol that its source gives no number for, measured as
+    that protocol's published rows on the env are; empty without such runs."""
+    if not rows:
+        return ""
+    body = [[f"`{r.experiment}`", env_name(r.env), r.algorithm, _ours_text(r.ours)] for r in rows]
+    return (
+        "\n## Ours under a published protocol, with no published number\n\n"
+        + markdown_table(UNPUBLISHED_HEADER, body)
+        + "\nEach is measured as the published rows of its protocol and env are (their measure "
+        "and budget); with nothing to compare against, there is no verdict.\n"
+    )
+
+
 def write_published(results: Results, out_dir: Path) -> list[Path]:
     """``published.{md,csv}`` if the store has a run on Platform or Goal (else nothing)."""
     if not results.runs["env"].isin(STANDARD_ENVS).any():
         return []
     rows = published_rows(results)
-    md = "# Against published tables on Platform and Robot Soccer Goal\n\n" + published_markdown(
-        rows
+    md = (
+        "# Against published tables on Platform and Robot Soccer Goal\n\n"
+        + published_markdown(rows)
+        + unpublished_markdown(unpublished_rows(results))
     )
     return [
         write_text(out_dir / "published.md", md),

@@ -13,7 +13,7 @@ covered, 1 = the end reached), on Goal the final success rate (a goal scored).
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -197,4 +197,38 @@ def published_rows(results: Results, path: Path = PUBLISHED) -> list[PublishedRo
         else:
             verdict = "disagrees: ours " + ("higher" if ours.ci[0] > entry.mean else "lower")
         rows.append(PublishedRow(entry, ours, verdict))
+    return rows
+
+
+@dataclass(frozen=True)
+class UnpublishedRow:
+    """Our run of an algorithm we implement, under a published protocol, where the protocol's
+    source gives no number for that algorithm on that env (MP-DQN's paper for P-DQN and
+    PA-DDPG, whose results table could not be read; HyAR's for MP-DQN)."""
+
+    experiment: str
+    env: str
+    algorithm: str
+    ours: Ours | str
+
+
+def unpublished_rows(results: Results, path: Path = PUBLISHED) -> list[UnpublishedRow]:
+    """One row per (protocol experiment, env, implemented algorithm) whose run the store has
+    and no published entry covers; measured like the published rows of that protocol and env
+    (their metric and budget)."""
+    entries = read_published(path)
+    covered = {(PROTOCOLS.get(e.source), e.env, e.algorithm) for e in entries}
+    rows, seen = [], set()
+    for entry in entries:  # the first entry of each protocol and env sets metric and budget
+        experiment = PROTOCOLS.get(entry.source)
+        if experiment is None or (experiment, entry.env) in seen:
+            continue
+        seen.add((experiment, entry.env))
+        for algorithm, role in ROLE_OF.items():
+            if (experiment, entry.env, algorithm) in covered:
+                continue
+            if role_run(results, role, experiment, entry.env) is None:
+                continue
+            ours = _ours(results, replace(entry, algorithm=algorithm))
+            rows.append(UnpublishedRow(experiment, entry.env, algorithm, ours))
     return rows

@@ -10,7 +10,12 @@ import pytest
 
 from paper_figures.data.load import load_results
 from paper_figures.tables.all_tables import write_tables
-from paper_figures.verdicts.published_comparison import agrees, published_rows, read_published
+from paper_figures.verdicts.published_comparison import (
+    agrees,
+    published_rows,
+    read_published,
+    unpublished_rows,
+)
 from tests.helpers.synthetic_store import write_job
 
 PLATFORM = "PAMDP/Platform-v0"
@@ -180,3 +185,32 @@ def test_the_published_curves_figure_is_drawn_per_protocol(tmp_path: Path) -> No
     assert "published_standard_hyar" in made and "published_standard_mpdqn" not in made
     assert "P-DQN (Goal) (2 seeds)" in made["published_standard_hyar"]
     assert (tmp_path / "figs" / "published_standard_hyar.png").is_file()
+
+
+def test_our_runs_without_a_published_number_get_their_own_rows(tmp_path: Path) -> None:
+    """P-DQN under MP-DQN's protocol (its paper's P-DQN row could not be read) and MP-DQN under
+    HyAR's (not a HyAR baseline) are listed with our numbers and no verdict; a run that has
+    a published number (P-DQN under HyAR's) is not listed again."""
+    ours(tmp_path, 0.88)  # standard_hyar P-DQN on Platform: published, so not listed
+    for experiment, label, role in (
+        ("standard_mpdqn", "P-DQN", "standard.pdqn"),
+        ("standard_hyar", "MP-DQN", "standard.mpdqn"),
+    ):
+        write_job(
+            tmp_path, experiment, PLATFORM, label, [0, 1],
+            success=lambda s, e: 1.0 if e else 0.0, returns=lambda s, e: -10_000.0,
+            episodes=20_000 if experiment == "standard_mpdqn" else 20, eval_every=10_000,
+            her=None, roles=[role],
+        )  # fmt: skip
+    rows = unpublished_rows(load_results(tmp_path))
+    assert [(r.experiment, r.env, r.algorithm) for r in rows] == [
+        ("standard_hyar", PLATFORM, "MP-DQN"),
+        ("standard_mpdqn", PLATFORM, "P-DQN"),
+    ]
+    assert all(not isinstance(r.ours, str) and r.ours.values.size == 2 for r in rows)
+    write_tables(load_results(tmp_path))
+    md = (tmp_path / "tables" / "published.md").read_text()
+    section = md.split("## Ours under a published protocol, with no published number")[1]
+    assert "| `standard_mpdqn` | Platform-v0 | P-DQN | 2, " in section
+    assert "| `standard_hyar` | Platform-v0 | MP-DQN | 2, " in section
+    assert "| `standard_hyar` | Platform-v0 | P-DQN |" not in section

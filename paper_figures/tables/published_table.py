@@ -36,10 +36,6 @@ PUBLISHED_HEADER = [
 ]
 
 
-def _ours_cell(row: PublishedRow) -> str:
-    return _ours_text(row.ours)
-
-
 def _ours_text(o: Ours | str) -> str:
     if isinstance(o, str):
         return f"- ({o})"
@@ -64,7 +60,7 @@ def display_rows(rows: Sequence[PublishedRow]) -> list[list[str]]:
             env_name(r.published.env),
             r.published.algorithm,
             _published_cell(r.published),
-            _ours_cell(r),
+            _ours_text(r.ours),
             f"**{r.verdict}**" if r.verdict != "-" else "-",
         ]
         for r in rows

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from paper_figures.data.load import finished_jobs
 from paper_figures.report.report import machine, run_log, runs_table
 
 SECTIONS = ("claims", "why", "summary", "multi_agent", "peer", "reproduce", "timing")
@@ -147,11 +148,11 @@ def peer_section(root: Path) -> str:
 
 def reproduce_section(root: Path) -> str:
     rows = {}
-    for manifest_path in sorted(root.glob("runs/*/*/*/*/manifest.json")):
-        m = json.loads(manifest_path.read_text())
+    for folder in finished_jobs(root):
+        m = json.loads((folder / "manifest.json").read_text())
         if m["experiment"] not in REPRODUCE_EXPERIMENTS:
             continue
-        config = json.loads((manifest_path.parent / "config.json").read_text())
+        config = json.loads((folder / "config.json").read_text())
         r = rows.setdefault(m["experiment"], {"jobs": 0, "copied": 0, "seed_eps": 0, "wall": 0.0})
         r["jobs"] += 1
         if m.get("copied_from"):

@@ -17,7 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from paper_figures.data.formatting import env_name, fmt, markdown_table
-from paper_figures.data.load import Results
+from paper_figures.data.load import Results, finished_jobs
 from paper_figures.data.views import experiments, multi_agent_missing
 from paper_figures.tables.ablations_table import ablations_markdown
 from paper_figures.tables.all_tables import write_tables
@@ -165,8 +165,8 @@ def job_commits(root: Path) -> set[str]:
     """Every commit at which a finished job of the store trained: each manifest's commit and
     the commit of each of its segments (a resumed job trained at several)."""
     commits = set()
-    for path in root.glob("runs/*/*/*/*/manifest.json"):
-        manifest = json.loads(path.read_text())
+    for folder in finished_jobs(root):
+        manifest = json.loads((folder / "manifest.json").read_text())
         for part in [manifest, *manifest.get("segments", [])]:
             commits.add(_commit(part))
     return commits - {""}

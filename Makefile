@@ -27,7 +27,12 @@ PEER         := peer_moving peer_catching peer_her
 STANDARD     := standard_mpdqn standard_start standard_hyar
 RESULTS      ?= results
 WORKERS      ?=
-RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS))
+# RESTORE=results/archive finishes the jobs the committed job archive holds with its files
+# instead of training them (benchmark/archive.py; docs/results.md, "The job archive"); by
+# default every job trains.
+RESTORE      ?=
+RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS)) \
+	$(foreach archive,$(RESTORE),--restore $(archive))
 # make reproduce / reproduce-paper / reproduce-extra refuse a dirty work tree (committed results
 # come from one clean commit; the outputs they rewrite themselves, results/,
 # paper_figures/output/ and README.md, do not count: benchmark.store.GENERATED_PATHS);

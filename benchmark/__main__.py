@@ -12,6 +12,8 @@
     python -m benchmark import her-mpdqn data/outside/her_mpdqn.csv  # outside results as runs
     python -m benchmark import mp-dqn data/outside/mpdqn_goal.csv    # MP-DQN's code, run here
     python -m benchmark import mp-dqn-on-ours data/outside/mpdqn_goal_on_ours.csv  # ... on our env
+    python -m benchmark archive standard_mpdqn   # finished jobs into results/archive
+    python -m benchmark run fig3 --restore results/archive  # archived jobs restored, not trained
     python -m benchmark reproduce my.toml        # run + rollouts + paper_figures all
     python -m benchmark diagnose --env ...       # what a run explores (docs/envs.md)
     python -m benchmark train --algo pdqn --her future:4 --seeds 0-9 --episodes 200
@@ -31,6 +33,7 @@ import envs
 from algorithms import REGISTRY
 from benchmark.checkpoint import DEFAULT_EVERY_S
 from benchmark.commands import (
+    cmd_archive,
     cmd_calibrate,
     cmd_check,
     cmd_check_env,
@@ -96,6 +99,15 @@ def main(argv: list[str] | None = None) -> int:
         "--prune", action="store_true", help="remove run folders the experiment no longer has"
     )
     run_options.add_argument(
+        "--restore",
+        action="append",
+        default=[],
+        type=Path,
+        metavar="ARCHIVE",
+        help="finish a job an archive holds with its files instead of training it "
+        "(repeatable; results/archive is the committed one; benchmark/archive.py)",
+    )
+    run_options.add_argument(
         "--require-clean",
         action="store_true",
         help="refuse to start unless the code's git work tree is clean (make reproduce)",
@@ -152,6 +164,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     im.add_argument(
         "--venv", type=Path, help="with --write-csv for a source run here: the venv that ran it"
+    )
+    ar = sub.add_parser(
+        "archive",
+        help="copy finished jobs into a job archive to commit (benchmark/archive.py)",
+    )
+    ar.add_argument("experiment", nargs="*", help="only these experiments' jobs (default: all)")
+    ar.add_argument("--results", default="results", type=results_root)
+    ar.add_argument(
+        "--to", type=Path, default=Path("results/archive"), help="the archive (default %(default)s)"
     )
     ce = sub.add_parser("check-env", help="run the env contract on an env (docs/adding_an_env.md)")
     ce.add_argument("env", help="a Gymnasium id or package.module:factory")
@@ -234,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
         "check": cmd_check,
         "check-env": cmd_check_env,
         "import": cmd_import,
+        "archive": cmd_archive,
         "reproduce": cmd_reproduce,
         "regression": cmd_regression,
         "calibrate": cmd_calibrate,

@@ -146,7 +146,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             )
     loaded = [experiments.load(name) for name in args.experiment]  # all validated first
     loaded = [e.only(args.only).shrunk(args.seeds, args.episodes) for e in loaded]
-    store = ResultsStore(args.results)
+    store = ResultsStore(args.results, restore=tuple(args.restore))
     for exp in loaded:
         for job in exp.jobs():
             store.check_config(job)
@@ -359,6 +359,22 @@ def cmd_import(args: argparse.Namespace) -> int:
         raise ValueError(f"{path} is not a file: give the converted CSV (or --write-csv)")
     folders = outside.import_runs(Path(path), Path(args.results), source)
     print(f"imported {len(folders)} runs of {source.repository} into {args.results}")
+    return 0
+
+
+def cmd_archive(args: argparse.Namespace) -> int:
+    from benchmark.archive import ArchiveError, archive_jobs
+
+    # an unknown name is an error, not an empty selection
+    names = [experiments.load(name).name for name in args.experiment] or None
+    try:
+        report = archive_jobs(Path(args.results), args.to, names)
+    except ArchiveError as exc:
+        raise ValueError(str(exc)) from None
+    print(
+        f"archived {len(report.written)} jobs into {args.to} "
+        f"({len(report.kept)} already there, unchanged)"
+    )
     return 0
 
 

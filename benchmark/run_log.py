@@ -49,6 +49,7 @@ def append_run_log(
             "utilisation": round(report.utilisation, 3),
             "ran": len(report.ran),
             "copied": len(report.copied),
+            "restored": len(report.restored),
             "skipped": len(report.skipped),
             "failed": len(report.failed),
             "seed_episodes_trained": sum(j.seed_episodes for j in report.ran),

@@ -28,6 +28,8 @@ class RunReport:
 
     ran: list[Job] = field(default_factory=list)
     copied: list[Job] = field(default_factory=list)
+    restored: list[Job] = field(default_factory=list)
+    """Finished with an archived job's files (``--restore``), not trained."""
     skipped: list[Job] = field(default_factory=list)
     """Already done (by an earlier run or by another runner while we waited)."""
     failed: list[tuple[Job, str]] = field(default_factory=list)
@@ -46,6 +48,7 @@ class RunReport:
         parts = [
             f"ran {len(self.ran)}",
             f"copied {len(self.copied)} (identical finished jobs)",
+            f"restored {len(self.restored)} (from an archive)",
             f"skipped {len(self.skipped)} (done)",
             f"failed {len(self.failed)}",
         ]
@@ -92,8 +95,10 @@ def run_jobs(
     from tqdm import tqdm
 
     start = time.perf_counter()
-    for job in jobs:  # refuse a mismatched folder before anything runs
+    for job in jobs:  # refuse a mismatched folder or a broken archive before anything runs
         store.check_config(job)
+        if not store.is_done(job):
+            store.archived(job)
     report = RunReport(workers=executor.workers)
     todo = sorted((j for j in jobs if not store.is_done(j)), key=lambda j: -estimated_cost(j))
     report.skipped.extend(j for j in jobs if store.is_done(j))
@@ -148,7 +153,8 @@ def run_jobs(
                 if source is not None:
                     store.copy_from(job, source)
                     store.unlock(job)
-                    settled(job, report.copied)
+                    restored = store.from_archive(source)
+                    settled(job, report.restored if restored else report.copied)
                     continue
                 plan = None
                 if checkpoint_every_s is not None:

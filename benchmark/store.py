@@ -40,9 +40,36 @@ class StoreError(RuntimeError):
 
 
 CHECKED_FILES = ("config.json", "train.csv", "eval.csv", "timing.csv", "policy.pt")
+"""The files of a job whose SHA-256 the manifest records (``manifest["files"]``)."""
 ROLES_FILE = "roles.json"
 """Beside a run's job folders: ``{"roles": [...]}``, what the run stands for."""
-"""The files of a job whose SHA-256 the manifest records (``manifest["files"]``)."""
+
+
+def verify_folder(folder: Path) -> list[str]:
+    """What in a finished job's folder no longer matches its manifest's SHA-256: a missing
+    file, a changed one (edited or truncated), or a manifest without checksums."""
+    try:
+        recorded = json.loads((folder / "manifest.json").read_text()).get("files")
+    except (OSError, json.JSONDecodeError) as exc:
+        return [f"manifest.json unreadable ({exc})"]
+    if not recorded:
+        return ["manifest.json records no checksums (written before they were recorded)"]
+    problems = []
+    for name, digest in sorted(recorded.items()):
+        path = folder / name
+        if not path.is_file():
+            problems.append(f"{name} missing")
+        elif sha256(path.read_bytes()) != digest:
+            problems.append(f"{name} changed since it was written (edited or truncated)")
+    return problems
+
+
+def same_job(config: dict[str, Any], other: dict[str, Any]) -> bool:
+    """Whether two job configs are the same job: equal but for the naming keys (the
+    experiment and label, which the job hash leaves out too)."""
+    return canonical_json(
+        {k: v for k, v in config.items() if k not in NAMING_KEYS}
+    ) == canonical_json({k: v for k, v in other.items() if k not in NAMING_KEYS})
 
 
 def run_roles(run_folder: Path) -> list[str]:
@@ -127,13 +154,22 @@ def package_versions() -> dict[str, str]:
 class ResultsStore:
     """A results root (default ``results/``)."""
 
-    def __init__(self, root: str | Path) -> None:
+    def __init__(self, root: str | Path, restore: tuple[str | Path, ...] = ()) -> None:
         self.root = Path(root)
         if self.root.exists() and not self.root.is_dir():
             raise StoreError(
                 f"results root {str(root)!r} is a file, not a folder; give --results a folder "
                 "(it is created if missing)"
             )
+        self.restore = tuple(Path(p) for p in restore)
+        """Job archives (:mod:`benchmark.archive`) a job is restored from, not trained, when
+        one holds it: ``<archive>/<job-hash>/``."""
+        for archive in self.restore:
+            if not archive.is_dir():
+                raise StoreError(
+                    f"--restore {str(archive)!r}: no such folder; give a job archive written "
+                    "by `python -m benchmark archive` (results/archive holds the committed one)"
+                )
 
     def job_dir(self, job: Job) -> Path:
         return self.root / job.relpath()
@@ -184,7 +220,9 @@ class ResultsStore:
 
     def find_identical(self, job: Job) -> Path | None:
         """A finished folder of an identical job (same hash, same config) elsewhere in the
-        store, e.g. the same HER-PDQN run in two experiments; its files can be copied."""
+        store, e.g. the same HER-PDQN run in two experiments, or else in a job archive of
+        :attr:`restore`; its files can be copied. An archived folder of this hash that holds
+        another config, or whose files fail its manifest's checksums, is refused."""
         for done in sorted(self.root.glob(f"runs/*/*/*/{job.hash}/DONE")):
             folder = done.parent
             if folder == self.job_dir(job):
@@ -193,30 +231,39 @@ class ResultsStore:
                 stored = json.loads((folder / "config.json").read_text())
             except (OSError, json.JSONDecodeError):
                 continue
-            same = {k: v for k, v in stored.items() if k not in NAMING_KEYS}
-            mine = {k: v for k, v in job.config.items() if k not in NAMING_KEYS}
-            if canonical_json(same) == canonical_json(mine):
+            if same_job(stored, job.config):
                 return folder
+        return self.archived(job)
+
+    def from_archive(self, folder: Path) -> bool:
+        """Whether a folder :meth:`find_identical` gave is an archived job's."""
+        return folder.parent in self.restore
+
+    def archived(self, job: Job) -> Path | None:
+        """The folder of ``job`` in the first archive of :attr:`restore` that holds it, or
+        None; StoreError for an archived folder of its hash whose files fail the manifest's
+        checksums or whose config is another job's."""
+        for archive in self.restore:
+            folder = archive / job.hash
+            if not (folder / "manifest.json").is_file():
+                continue
+            problems = verify_folder(folder)
+            if not problems and not same_job(
+                json.loads((folder / "config.json").read_text()), job.config
+            ):
+                problems = ["config.json is another job's (the folder name is not its hash)"]
+            if problems:
+                raise StoreError(
+                    f"{folder}: archived job not restored: {'; '.join(problems)}; check it "
+                    f"out again (`git checkout -- {folder}`) or run without --restore"
+                )
+            return folder
         return None
 
     def verify(self, job: Job) -> list[str]:
-        """What no longer matches the manifest's SHA-256 of a finished job's files: a missing
-        file, a changed one (edited or truncated), or a manifest without checksums."""
-        folder = self.job_dir(job)
-        try:
-            recorded = json.loads((folder / "manifest.json").read_text()).get("files")
-        except (OSError, json.JSONDecodeError) as exc:
-            return [f"manifest.json unreadable ({exc})"]
-        if not recorded:
-            return ["manifest.json records no checksums (written before they were recorded)"]
-        problems = []
-        for name, digest in sorted(recorded.items()):
-            path = folder / name
-            if not path.is_file():
-                problems.append(f"{name} missing")
-            elif sha256(path.read_bytes()) != digest:
-                problems.append(f"{name} changed since it was written (edited or truncated)")
-        return problems
+        """What no longer matches the manifest's SHA-256 of a finished job's files
+        (:func:`verify_folder`)."""
+        return verify_folder(self.job_dir(job))
 
     # ------------------------------------------------------------------ bookkeeping
     def write_run_files(self, experiment: Any) -> None:
@@ -384,15 +431,19 @@ class ResultsStore:
         (folder / CHECKPOINT_FILE).unlink(missing_ok=True)
 
     def copy_from(self, job: Job, source: Path) -> None:
-        """Finish ``job`` with the files of an identical finished job."""
+        """Finish ``job`` with the files of an identical finished job: one of the store
+        (the manifest names it ``copied_from``) or of an archive (``restored_from``)."""
         folder = self.job_dir(job)
         for name in ("train.csv", "eval.csv", "timing.csv", "policy.pt"):
             atomic_write(folder / name, (source / name).read_bytes())
         manifest = json.loads((source / "manifest.json").read_text())
+        if self.from_archive(source):
+            manifest["restored_from"] = str(source)
+        else:
+            manifest["copied_from"] = str(source.relative_to(self.root))
         manifest.update(
             experiment=job.experiment,
             label=job.label,
-            copied_from=str(source.relative_to(self.root)),
             runner_pid=os.getpid(),
             files={name: sha256((folder / name).read_bytes()) for name in CHECKED_FILES},
         )

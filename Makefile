@@ -23,8 +23,9 @@ EXTRA        := her_readings ablations sb3_crosscheck obstacles_long obstacles_v
 # target, as they would push reproduce-extra past an hour.
 PEER         := peer_moving peer_catching peer_her
 # Platform and Goal under the published protocols of MP-DQN and HyAR (docs/experiments.md,
-# "Published protocols"): tens of CPU-hours, so their own target, resumable job by job.
-STANDARD     := standard_mpdqn standard_start standard_hyar
+# "Published protocols"), the start and code-choice experiments that locate a gap: tens of
+# CPU-hours, so their own target, resumable job by job.
+STANDARD     := standard_mpdqn standard_start standard_mpdqn_code_choices standard_hyar
 RESULTS      ?= results
 WORKERS      ?=
 # RESTORE=results/archive finishes the jobs the committed job archive holds with its files
@@ -60,7 +61,7 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
-	$(VENV)/bin/vulture algorithms benchmark envs paper_figures tests tools vulture_whitelist.py \
+	$(VENV)/bin/vulture algorithms benchmark envs paper_figures tests tools variants vulture_whitelist.py \
 		--min-confidence 60
 
 format: $(STAMP)

@@ -11,6 +11,7 @@ from envs import (
     uav_nav_obstacles,
     uav_nav_wall,
 )
+from variants import mpdqn_code
 
 # Registered by entry-point strings in envs/__init__.py (gymnasium.make / make_vec).
 uav_nav_obstacles.UAVNavObstaclesEnv
@@ -21,6 +22,10 @@ uav_nav_clutter.UAVNavClutterEnv
 uav_nav_clutter.UAVNavClutterVectorEnv
 peer_moving.PeerMovingEnv
 peer_catching.PeerCatchingEnv
+
+# Named by algo = "variants.mpdqn_code:..." in experiments/standard_mpdqn_code_choices.toml.
+mpdqn_code.MPDQNUnclipped
+mpdqn_code.MPDQNTerminalTimeLimit
 
 # PettingZoo API (read by pettingzoo.test and wrappers).
 multi_uav_nav_v0.MultiUAVNavEnv.np_random_seed

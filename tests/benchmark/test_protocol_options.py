@@ -392,13 +392,21 @@ def test_list_names_every_registered_env_and_the_step_budgets(
 
 
 def test_reproduce_standard_runs_both_published_protocols() -> None:
-    """The make target trains exactly the two protocol files and the start experiment,
-    refusing a dirty tree."""
+    """The make target trains exactly the two protocol files, the start experiment and the
+    experiment of MP-DQN's code choices, refusing a dirty tree."""
     makefile = (Path(__file__).resolve().parents[2] / "Makefile").read_text()
-    assert "STANDARD     := standard_mpdqn standard_start standard_hyar\n" in makefile
+    assert (
+        "STANDARD     := standard_mpdqn standard_start standard_mpdqn_code_choices "
+        "standard_hyar\n" in makefile
+    )
     recipe = makefile.split("\nreproduce-standard: $(STAMP)\n", 1)[1].split("\n\n", 1)[0]
     assert "$(PY) -m benchmark run $(STANDARD) $(RUN_FLAGS) $(CLEAN_FLAG)" in recipe
-    assert set(experiments.available()) >= {"standard_mpdqn", "standard_start", "standard_hyar"}
+    assert set(experiments.available()) >= {
+        "standard_mpdqn",
+        "standard_start",
+        "standard_mpdqn_code_choices",
+        "standard_hyar",
+    }
 
 
 def test_hyars_pa_ddpg_explores_as_its_scripts() -> None:

@@ -26,6 +26,7 @@ peer_catching.PeerCatchingEnv
 # Named by algo = "variants.mpdqn_code:..." in experiments/standard_mpdqn_code_choices.toml.
 mpdqn_code.MPDQNUnclipped
 mpdqn_code.MPDQNTerminalTimeLimit
+mpdqn_code.MPDQNOUNoise
 
 # PettingZoo API (read by pettingzoo.test and wrappers).
 multi_uav_nav_v0.MultiUAVNavEnv.np_random_seed

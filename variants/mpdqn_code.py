@@ -3,7 +3,7 @@
 ``standard_mpdqn_code_choices`` (docs/experiments.md, "Which of MP-DQN's choices matters on
 Platform"), where our MP-DQN falls short of MP-DQN's published return. Each mixin changes
 one thing and fits any P-DQN-derived class; the classes at the end put one on MP-DQN, and
-:class:`MPDQNBoth` takes both.
+:class:`MPDQNBoth` takes the first two.
 
 - :class:`UnclippedParameters`: the parameters stored in the replay buffer are the actor's
   output plus the noise, unbounded; the env still receives them clipped to [-1, 1], as before
@@ -16,10 +16,16 @@ one thing and fits any P-DQN-derived class; the classes at the end put one on MP
   ``TimeLimit`` (Platform's 200 steps) returned ``done`` and MP-DQN's agents store
   ``terminal=done``; ours bootstraps through a truncation.
 
+- :class:`OUParameterNoise`: the exploring parameters get Ornstein-Uhlenbeck noise (theta
+  0.15, sigma ``noise_std``: MP-DQN's 1e-4) on the chosen action's parameters only, its state
+  carried from step to step and across episodes, never reset. MP-DQN's
+  ``OrnsteinUhlenbeckActionNoise`` (``agents/utils/noise.py``), sampled in ``PDQNAgent.act``
+  and added to the chosen action's slice; ours adds independent Gaussian noise of std
+  ``noise_std`` to every parameter. (Their script also acts once on each episode's final
+  state, one extra sample per episode; here the process advances once per exploring step.)
+
 What these do not cover, and why: MP-DQN updates after every env step, ours after each
-episode with the same number of steps (a change of the training loop, not of an algorithm);
-its Ornstein-Uhlenbeck parameter noise (theta 0.15, sigma 1e-4, on the chosen action's
-parameters) against our Gaussian noise of std 1e-4 on every parameter.
+episode with the same number of steps (a change of the training loop, not of an algorithm).
 """
 
 from __future__ import annotations
@@ -80,6 +86,32 @@ class TerminalTimeLimit:
         super().store_episode(batch._replace(terminated=terminated))  # type: ignore[misc]
 
 
+class OUParameterNoise:
+    """Mixin before an off-policy class: Ornstein-Uhlenbeck noise on the chosen action's
+    parameters in place of Gaussian noise on all of them. Each step's Gaussian draw of std
+    ``noise_std`` (the exploration draws are the same as ours) is the process's increment:
+    ``X <- (1 - theta) X + draw``, per member, env copy and parameter."""
+
+    theta = 0.15
+    """MP-DQN's ``theta`` (its ``mu`` is 0)."""
+
+    def explore(
+        self, k: np.ndarray, x: np.ndarray, draws: dict[str, np.ndarray], eps: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        state = self.__dict__.get("ou_state")
+        if state is None or state.shape != draws["noise"].shape:
+            state = np.zeros_like(draws["noise"])
+        state = (1.0 - self.theta) * state + draws["noise"]
+        self.__dict__["ou_state"] = state
+        uniform = draws["coin"] < eps
+        chosen = np.where(uniform, draws["k"], k)
+        mask = self.actions.action_mask()[chosen]  # type: ignore[attr-defined]  # [S, E, P]
+        noisy = np.clip(x + np.where(mask, state, 0.0), -1.0, 1.0)
+        if self.cfg.epsilon_uniform_params:  # type: ignore[attr-defined]
+            noisy = np.where(uniform[..., None], draws["x"], noisy)
+        return chosen, noisy.astype(np.float32)
+
+
 class MPDQNUnclipped(UnclippedParameters, MPDQN):
     """MP-DQN storing unbounded parameters."""
 
@@ -88,5 +120,9 @@ class MPDQNTerminalTimeLimit(TerminalTimeLimit, MPDQN):
     """MP-DQN treating the time limit as terminal."""
 
 
+class MPDQNOUNoise(OUParameterNoise, MPDQN):
+    """MP-DQN exploring with Ornstein-Uhlenbeck parameter noise."""
+
+
 class MPDQNBoth(UnclippedParameters, TerminalTimeLimit, MPDQN):
-    """MP-DQN with both of MP-DQN's choices above."""
+    """MP-DQN with both the unclipped parameters and the terminal time limit."""

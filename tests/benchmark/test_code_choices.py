@@ -15,8 +15,13 @@ from algorithms.mpdqn import MPDQN
 from benchmark import experiments
 from benchmark.checker import check_algorithm
 from benchmark.episodes import empty_batch
-from benchmark.loop import LoopConfig, Trainer
-from variants.mpdqn_code import MPDQNBoth, TerminalTimeLimit, UnclippedParameters
+from benchmark.loop import LoopConfig, Trainer, make_agent
+from variants.mpdqn_code import (
+    MPDQNBoth,
+    MPDQNOUNoise,
+    TerminalTimeLimit,
+    UnclippedParameters,
+)
 
 BASE = "MP-DQN (Platform)"
 
@@ -28,6 +33,7 @@ def test_each_run_is_standard_mpdqns_mpdqn_with_one_class() -> None:
         "mpdqn",
         "variants.mpdqn_code:MPDQNUnclipped",
         "variants.mpdqn_code:MPDQNTerminalTimeLimit",
+        "variants.mpdqn_code:MPDQNOUNoise",
         "variants.mpdqn_code:MPDQNBoth",
     ]
     for run in runs:
@@ -40,7 +46,7 @@ def test_the_first_run_is_standard_mpdqns_own_job() -> None:
     (ours,) = [j for j in experiments.load("standard_mpdqn").jobs() if j.label == BASE]
     jobs = experiments.load("standard_mpdqn_code_choices").jobs()
     assert jobs[0].label == BASE and jobs[0].hash == ours.hash
-    assert len({j.hash for j in jobs}) == 4
+    assert len({j.hash for j in jobs}) == 5
     for job in jobs[1:]:  # the variants are outside code: their own digest, ours unchanged
         assert job.config["code"]["training"] == ours.config["code"]["training"]
         assert "variants.mpdqn_code" in job.config["code"]["outside"]
@@ -124,3 +130,25 @@ def test_each_variant_passes_the_algorithm_contract_on_platform(algo: str) -> No
     report = check_algorithm(f"variants.mpdqn_code:{algo}", {}, None, "PAMDP/Platform-v0")
     assert report.passed, report.text()
     assert issubclass(MPDQNBoth, UnclippedParameters) and issubclass(MPDQNBoth, TerminalTimeLimit)
+
+
+def test_ou_noise_follows_the_process_on_the_chosen_parameters_only() -> None:
+    """Two exploring steps with hand-made draws: the noise is X1 = d1, X2 = 0.85 X1 + d2 on
+    the chosen action's parameters (the epsilon action's when the coin says so), nothing on
+    the others; and the state carries over to the next call."""
+    (run,) = [r for r in experiments.load("standard_mpdqn").runs if r.label == BASE]
+    agent = make_agent(MPDQNOUNoise, run.algo_config, "PAMDP/Platform-v0", [0], {"scaled": True})
+    mask = agent.actions.action_mask()  # [K=3, P=3] on Platform: one parameter per action
+    rng = np.random.default_rng(0)
+    x = np.zeros((1, 2, 3), dtype=np.float32)
+    k = np.array([[0, 2]])
+    d1, d2 = rng.normal(0, 0.01, (2, 1, 2, 3))
+    draws = {"coin": np.array([[0.5, 0.0]]), "k": np.array([[1, 1]]), "x": np.zeros((1, 2, 3))}
+    k1, x1 = agent.explore(k, x, {**draws, "noise": d1}, eps=0.1)  # copy 1 takes epsilon's k
+    np.testing.assert_array_equal(k1, [[0, 1]])
+    np.testing.assert_allclose(x1, np.where(mask[k1], d1, 0.0), rtol=1e-6)
+    k2, x2 = agent.explore(k, x, {**draws, "noise": d2}, eps=0.1)
+    np.testing.assert_allclose(x2, np.where(mask[k2], 0.85 * d1 + d2, 0.0), rtol=1e-6)
+    plain = make_agent(MPDQN, run.algo_config, "PAMDP/Platform-v0", [0], {"scaled": True})
+    _, gauss = plain.explore(k, x, {**draws, "noise": d2}, eps=0.1)
+    np.testing.assert_allclose(gauss, d2, rtol=1e-6)  # ours: every parameter, no memory

@@ -103,6 +103,15 @@ STANDARD_START_ROLES = (
 """standard_mpdqn's P-DQN and MP-DQN without the parameter actor's start policy (the one
 change of experiment standard_start), one run per env, beside the runs with it in the
 published comparison."""
+CODE_CHOICE_ROLES = (
+    Role("code_choices.unclipped", "", "MP-DQN on Platform storing unclipped parameters"),
+    Role("code_choices.terminal_limit", "", "MP-DQN on Platform, the time limit terminal"),
+    Role("code_choices.ou_noise", "", "MP-DQN on Platform with OU parameter noise"),
+    Role("code_choices.both", "", "MP-DQN on Platform, unclipped and the time limit terminal"),
+)
+"""standard_mpdqn's MP-DQN on Platform with one of MP-DQN's code choices each, then the first
+two (experiment standard_mpdqn_code_choices), beside standard_mpdqn's run in the published
+comparison."""
 REFERENCE_MPDQN = Role("reference.mpdqn", "", "MP-DQN's own code on Goal, run here (imported)")
 REFERENCE_PDQN = Role("reference.pdqn", "", "MP-DQN's own code's P-DQN on Goal, run here")
 REFERENCE_MPDQN_ON_OURS = Role(
@@ -148,6 +157,7 @@ ROLES: tuple[Role, ...] = (
     *PEER_HER_NO_HER_ROLES,
     *STANDARD_ROLES,
     *STANDARD_START_ROLES,
+    *CODE_CHOICE_ROLES,
     *REFERENCE_ROLES,
     *COMPARE_ROLES,
 )

@@ -32,6 +32,7 @@ from paper_figures.verdicts.published_code import (
     sources_text,
 )
 from paper_figures.verdicts.published_code import finding as code_finding
+from paper_figures.verdicts.published_code_choices import ChoiceRow, choice_rows
 from paper_figures.verdicts.published_comparison import (
     RULE,
     Ours,
@@ -189,6 +190,46 @@ def start_markdown(rows: Sequence[StartRow]) -> str:
     )
 
 
+CHOICE_HEADER = [
+    "env",
+    "algorithm",
+    "published (MP-DQN)",
+    "ours (`standard_mpdqn`): " + PUBLISHED_HEADER[3].removeprefix("ours: "),
+    "with one of MP-DQN's code choices (`standard_mpdqn_code_choices`)",
+    "with - ours [95% CI]",
+    "verdicts ours / with",
+    "what it shows",
+]
+
+
+def choice_markdown(rows: Sequence[ChoiceRow]) -> str:
+    """The code-choice section (:mod:`paper_figures.verdicts.published_code_choices`); empty
+    without ``standard_mpdqn_code_choices`` runs."""
+    if not rows:
+        return ""
+    body = [
+        [
+            *_pair_cells(r.env, f"{r.algorithm}, {r.choice}", r.published, r.ours, r.with_choice),
+            fmt_difference(r.difference),
+            f"{r.verdict_ours} / {r.verdict_with}",
+            r.finding(),
+        ]
+        for r in rows
+    ]
+    return (
+        "\n## Which of MP-DQN's code choices matters (MP-DQN's protocol)\n\n"
+        + markdown_table(CHOICE_HEADER, body)
+        + "\nWhere MP-DQN's code and ours differ, `standard_mpdqn_code_choices` runs our "
+        "MP-DQN with one of its choices at a time, then the first two together "
+        "(`variants/mpdqn_code.py`; docs/experiments.md, \"Which of MP-DQN's choices matters "
+        'on Platform"): the parameters stored unclipped, the time limit stored as terminal, '
+        "Ornstein-Uhlenbeck noise on the chosen action's parameters. MP-DQN's update after "
+        "every env step is not among them. Both sides are measured as the rows above; the "
+        "difference is of the per-seed means, each side resampled on its own; the verdicts "
+        "use the rule above.\n"
+    )
+
+
 CODE_HEADER = [
     "env",
     "algorithm",
@@ -283,6 +324,7 @@ def write_published(results: Results, out_dir: Path) -> list[Path]:
         + published_markdown(rows)
         + unpublished_markdown(unpublished_rows(results))
         + start_markdown(start_rows(results))
+        + choice_markdown(choice_rows(results))
         + code_markdown(code_rows(results))
         + env_markdown(env_rows(results))
     )

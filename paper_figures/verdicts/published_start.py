@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from paper_figures.data.load import Results
 from paper_figures.data.roles import STANDARD_MPDQN, STANDARD_PDQN, STANDARD_START_ROLES, Role
+from paper_figures.verdicts.one_change import change_finding
 from paper_figures.verdicts.published_comparison import Ours, Published, protocol_pairs
 
 PROTOCOL = "standard_mpdqn"
@@ -45,24 +46,14 @@ class StartRow:
 
 
 def finding(row: StartRow) -> str:
-    """What the pair says about the start, in words."""
-    if row.difference is None:
-        return "-"
-    _, low, high = row.difference
-    if low > 0 or high < 0:
-        worth = "the start changes the result" + (" (higher with it)" if low > 0 else "")
-    else:
-        worth = "no difference shown (the CI covers 0)"
-    if row.published is None:
-        return worth + "; no published number to explain"
-    with_ok, without_ok = row.verdict_with == "agrees", row.verdict_without == "agrees"
-    if with_ok and not without_ok:
-        return worth + "; it explains the disagreement: agrees with it, not without"
-    if with_ok and without_ok:
-        return worth + "; agrees with and without it"
-    if not with_ok and without_ok:
-        return worth + "; agrees without it, not with it"
-    return worth + "; disagrees with and without it: the start does not explain the gap"
+    """What the pair says about the start, in words (:func:`one_change.change_finding`)."""
+    return change_finding(
+        "the start",
+        row.difference,
+        row.published is not None,
+        row.verdict_with,
+        row.verdict_without,
+    )
 
 
 def start_rows(results: Results) -> list[StartRow]:

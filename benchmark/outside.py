@@ -540,14 +540,21 @@ def import_runs(csv_path: Path, results: Path, source: OutsideSource = HER_MPDQN
     doc_path = csv_path.with_suffix(".source.json")
     described = json.loads(doc_path.read_text()) if doc_path.is_file() else {}
     check_described(described, source, csv_path)
-    written = []
-    prefix = "results/" if source.layout == "committed" else ""
-    for (task, algo), seeds in sorted(data.items()):
+    for task, algo in sorted(data):  # every check before anything is written
         if task not in source.tasks or algo not in source.algos:
             raise ValueError(
                 f"{csv_path}: unknown task {task!r} or algorithm {algo!r}; known: "
                 f"{sorted(source.tasks)}, {sorted(source.algos)}"
             )
+    tasks = sorted({task for task, _ in data})
+    if source.layout == "ran_here" and len(tasks) > 1:
+        raise ValueError(
+            f"{csv_path}: holds the tasks {tasks}; a CSV of {source.key} holds one task, so "
+            "that its .source.json names the one env it ran on (write one CSV per task)"
+        )
+    written = []
+    prefix = "results/" if source.layout == "committed" else ""
+    for (task, algo), seeds in sorted(data.items()):
         spec, label = source.tasks[task], source.label(algo)
         files = run_files(source, task, algo, seeds)
         paths = [

@@ -275,6 +275,26 @@ def test_a_platform_run_counts_the_end_of_the_level_and_names_gym_platform(tmp_p
     assert not (tmp_path / "both.csv").exists()
 
 
+def test_a_hand_made_csv_of_two_tasks_or_an_unknown_one_imports_nothing(tmp_path: Path) -> None:
+    """The converter writes one task per CSV; a CSV made otherwise is refused at import, as is
+    one naming a task or algorithm the source does not have, before any run is written."""
+    csv_path = outside.write_csv(
+        fake_run_here(tmp_path / "ref", {0: np.array([50.0])}), tmp_path / "g.csv",
+        outside.MP_DQN, venv_prefix(),
+    )  # fmt: skip
+    lines = csv_path.read_text().splitlines()
+    body = [line for line in lines[1:] if line.startswith("goal,")]
+    for bad, match in (
+        ([line.replace("goal,", "platform,", 1) for line in body], "holds the tasks"),
+        ([line.replace(",MPDQN,", ",SPDQN,", 1) for line in body], "unknown task"),
+    ):
+        both = tmp_path / f"{match.split()[0]}.csv"
+        both.write_text("\n".join([*lines, *bad]) + "\n")
+        with pytest.raises(ValueError, match=match):
+            outside.import_runs(both, tmp_path / "store", outside.MP_DQN)
+        assert not (tmp_path / "store").exists()
+
+
 def test_a_run_here_that_stopped_short_or_lacks_its_venv_is_refused(tmp_path: Path) -> None:
     short = fake_run_here(tmp_path / "short", {0: np.array([50.0])}, episodes=19_900)
     with pytest.raises(ValueError, match=r"seed 0 has \(19900,\) training .* expected \(20000,\)"):

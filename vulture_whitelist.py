@@ -38,10 +38,11 @@ one_thread
 _on_rollout_start
 _on_step
 
-# Names the launcher replaces in old gym's and MP-DQN's modules, read there by their script
-# (tools/outside/mpdqn_goal_on_ours.py).
+# Names the launchers replace in old gym's and MP-DQN's modules, read there by their scripts
+# (tools/outside/mpdqn_goal_on_ours.py, mpdqn_platform_on_ours.py).
 Monitor
 GoalObservationWrapper
 GoalFlattenedActionWrapper
+PlatformFlattenedActionWrapper
 ScaledParameterisedActionWrapper
 ScaledStateWrapper

@@ -81,11 +81,16 @@ class Task:
     """The source's run script for the task (a source run here)."""
     env_repository: str = ""
     """Where the env the script ran on comes from (a source run here on its own env); empty
-    when it ran on our port (through :attr:`OutsideSource.launcher`)."""
+    when it ran on our port (through :attr:`launcher`)."""
     env_commit: str = ""
     success_return: float = math.nan
     """An episode succeeded when its return is at least this (a source run here): Goal's 50
     (:data:`GOAL_RETURN`), Platform's end of the level (:data:`PLATFORM_END_RETURN`)."""
+
+    launcher: tuple[str, ...] = ()
+    """Our script, relative to the repository, that ran the run script on our env in place of
+    its own, then the files it builds on; the SHA-256 of their bytes in this order identifies
+    it (:func:`launcher_sha256`). Empty: the run script ran as written, on its own env."""
 
     def succeeded(self, returns: np.ndarray) -> np.ndarray:
         """bool, per episode: its return reached :attr:`success_return`."""
@@ -112,11 +117,13 @@ class OutsideSource:
     layout: str = "committed"
     """``"committed"``: results committed to the repository (``<task>_task/<algo>/<seed>/``);
     ``"ran_here"``: its run scripts' output, from a run of its code here (:data:`MP_DQN`)."""
-    launcher: str = ""
-    """Our script, relative to the repository, that ran its run script on our env in place of
-    its own (empty: its run script ran as written, on its own env)."""
     on: str = ""
     """What its label adds after the commit, e.g. ``"our env"``."""
+
+    @property
+    def by_launcher(self) -> bool:
+        """Whether its runs went through our launchers (:attr:`Task.launcher`), on our env."""
+        return any(task.launcher for task in self.tasks.values())
 
     def folder(self, task: str, algo: str) -> str:
         """Where the source keeps one algorithm's results on one task, relative to its
@@ -131,7 +138,8 @@ class OutsideSource:
     def command(self, task: str, algo: str) -> str:
         """The command that ran one algorithm's seeds (SEED, RESULTS and MP_DQN, a checkout
         of the source, stand for their values)."""
-        script = f"{self.launcher} --mp-dqn MP_DQN" if self.launcher else self.tasks[task].script
+        spec = self.tasks[task]
+        script = f"{spec.launcher[0]} --mp-dqn MP_DQN" if spec.launcher else spec.script
         return (
             f"OMP_NUM_THREADS=1 python {script} --seed SEED {self.algos[algo].flags} "
             f"--visualise False --title {algo} --save-dir RESULTS/{task}"
@@ -190,19 +198,31 @@ episodes, then 1000 greedy evaluation episodes), run here in a venv of its own s
 (the return of every training episode) and ``T<S>e.npy`` (the return of every evaluation
 episode); ``run_platform_pdqn.py`` likewise under ``<root>/platform``. One CSV per task
 (``data/outside/mpdqn_goal.csv``, ...)."""
+GOAL_LAUNCHER = "tools/outside/mpdqn_goal_on_ours.py"
 MP_DQN_ON_OURS = replace(
     MP_DQN,
     key="mp-dqn-on-ours",
     algos={k: replace(a, role=f"{a.role}_on_ours") for k, a in MP_DQN.algos.items()},
-    tasks={"goal": replace(MP_DQN.tasks["goal"], env_repository="", env_commit="")},
+    tasks={
+        "goal": replace(
+            MP_DQN.tasks["goal"], env_repository="", env_commit="", launcher=(GOAL_LAUNCHER,)
+        ),
+        "platform": replace(
+            MP_DQN.tasks["platform"],
+            env_repository="",
+            env_commit="",
+            launcher=("tools/outside/mpdqn_platform_on_ours.py", GOAL_LAUNCHER),
+        ),
+    },
     experiment="standard_mpdqn_code_on_ours",
-    launcher="tools/outside/mpdqn_goal_on_ours.py",
     on="our env",
 )
-"""MP-DQN's own code on our ``PAMDP/Goal-v0``: the same script, options and output as
-:data:`MP_DQN`, run through :attr:`OutsideSource.launcher`, which hands the script our env in
-place of gym-goal and its wrappers (docs/envs.md, "MP-DQN's own code on our Goal"). Beside
-:data:`MP_DQN` it changes the env alone."""
+"""MP-DQN's own code on our ``PAMDP/Goal-v0`` and ``PAMDP/Platform-v0``: the same scripts,
+options and output as :data:`MP_DQN`, run through each task's :attr:`Task.launcher`, which
+hands the script our env in place of gym-goal's or gym-platform's and their wrappers
+(docs/envs.md, "MP-DQN's own code on our Goal", "... on our Platform"). Beside :data:`MP_DQN`
+it changes the env
+alone."""
 SOURCES = {s.key: s for s in (HER_MPDQN, MP_DQN, MP_DQN_ON_OURS)}
 
 
@@ -219,11 +239,12 @@ def _file(results_dir: Path, path: Path, array: np.ndarray) -> dict[str, Any]:
     }
 
 
-def _stamp(path: Path, source: OutsideSource) -> dict[str, Any] | None:
+def _stamp(path: Path, source: OutsideSource, task: str) -> dict[str, Any] | None:
     """The launcher's stamp of one seed's run (None for a source run as written), or
     ValueError when the stamp says the files came another way than ``source`` says."""
     others = sorted(k for k, v in SOURCES.items() if v.layout == "ran_here" and v is not source)
-    if not source.launcher:
+    launcher = source.tasks[task].launcher
+    if not launcher:
         if path.is_file():
             raise ValueError(
                 f"{path}: this seed ran through our launcher, on our env; convert it as "
@@ -232,7 +253,7 @@ def _stamp(path: Path, source: OutsideSource) -> dict[str, Any] | None:
         return None
     if not path.is_file():
         raise ValueError(
-            f"{path} is missing: {source.key} converts only runs of {source.launcher}, which "
+            f"{path} is missing: {source.key} converts only runs of {launcher[0]}, which "
             f"stamps each seed; runs of the script as written convert as {' or '.join(others)}"
         )
     return dict(json.loads(path.read_text()))
@@ -248,7 +269,7 @@ def ran_here_rows(
     ``eval_success_rate`` and ``eval_return``, the share of successes and the mean return of the
     evaluation episodes; ``eval_episode_return``, each evaluation episode's return as the file
     holds it. A seed must have trained the task's episodes. Last, the launcher's stamp of each
-    seed (a source with :attr:`OutsideSource.launcher`; one is required per seed, and refused
+    seed (a task with a :attr:`Task.launcher`; one is required per seed, and refused
     for a source run as written)."""
     if not _counts_success(source):
         raise ValueError(f"{source.key}: a task without success_return cannot count successes")
@@ -279,7 +300,7 @@ def ran_here_rows(
                     _file(results_dir, train_path, train),
                     _file(results_dir, eval_path, returns),
                 ]
-                stamp = _stamp(folder / f"{algo}{seed}{STAMP_SUFFIX}", source)
+                stamp = _stamp(folder / f"{algo}{seed}{STAMP_SUFFIX}", source, task)
                 stamps += [] if stamp is None else [stamp]
                 wins = spec.succeeded(train).reshape(-1, spec.window).mean(axis=1)
                 kinds = {
@@ -301,11 +322,17 @@ def _counts_success(source: OutsideSource) -> bool:
     return all(not math.isnan(t.success_return) for t in source.tasks.values())
 
 
-def launcher_description(source: OutsideSource, stamps: list[dict[str, Any]]) -> dict[str, Any]:
+def launcher_sha256(files: tuple[str, ...]) -> str:
+    """SHA-256 of a launcher's code (:attr:`Task.launcher`): its files' bytes in that order
+    (for a launcher of one file, that file's SHA-256)."""
+    return sha256(b"".join((REPOSITORY / name).read_bytes() for name in files))
+
+
+def launcher_description(spec: Task, stamps: list[dict[str, Any]]) -> dict[str, Any]:
     """The launcher and env code every seed's stamp names, or ValueError when the seeds ran
     through different ones or through another launcher than this checkout's."""
     ran = sorted({(s.get("sha256", ""), s.get("training_code_digest", "")) for s in stamps})
-    current = sha256((REPOSITORY / source.launcher).read_bytes())
+    current = launcher_sha256(spec.launcher)
     if len(ran) != 1:
         raise ValueError(
             f"the seeds' stamps name {len(ran)} launcher and env-code versions ({ran}); "
@@ -314,12 +341,13 @@ def launcher_description(source: OutsideSource, stamps: list[dict[str, Any]]) ->
     ((launcher, digest),) = ran
     if launcher != current:
         raise ValueError(
-            f"the runs' stamps name {source.launcher} with SHA-256 {launcher[:12]}..., this "
+            f"the runs' stamps name {spec.launcher[0]} with SHA-256 {launcher[:12]}..., this "
             f"checkout's has {current[:12]}...: convert them at the commit whose launcher ran "
             "them"
         )
+    built_on = {"built_on": list(spec.launcher[1:])} if spec.launcher[1:] else {}
     return {
-        "launcher": {"path": source.launcher, "sha256": launcher},
+        "launcher": {"path": spec.launcher[0], **built_on, "sha256": launcher},
         "env_code": {"training_code_digest": digest},
     }
 
@@ -383,8 +411,8 @@ def npy_rows(
             "venv": venv_description(venv),
             "files": files,
         }
-        if source.launcher:
-            doc.update(launcher_description(source, stamps))
+        if spec.launcher:
+            doc.update(launcher_description(spec, stamps))
         return rows, doc
     if venv is not None:
         ran_here = sorted(k for k, v in SOURCES.items() if v.layout == "ran_here")
@@ -519,12 +547,12 @@ def check_described(described: dict[str, Any], source: OutsideSource, csv_path: 
     if not described:
         return
     by_launcher = "launcher" in described
-    if described.get("repository") != source.repository or by_launcher != bool(source.launcher):
+    if described.get("repository") != source.repository or by_launcher != source.by_launcher:
         how = "through our launcher, on our env" if by_launcher else "as its script ran them"
         fits = [
             k
             for k, v in SOURCES.items()
-            if v.repository == described.get("repository") and bool(v.launcher) == by_launcher
+            if v.repository == described.get("repository") and v.by_launcher == by_launcher
         ]
         raise ValueError(
             f"{csv_path}: its source is {described.get('repository')}, run {how}; import it "
@@ -584,8 +612,8 @@ def import_runs(csv_path: Path, results: Path, source: OutsideSource = HER_MPDQN
         if spec.env_repository:
             config["outside"]["env_repository"] = spec.env_repository
             config["outside"]["env_commit"] = spec.env_commit
-        if source.launcher:
-            config["outside"]["launcher"] = source.launcher
+        if spec.launcher:
+            config["outside"]["launcher"] = spec.launcher[0]
         digest = hashlib.sha256(
             canonical_json(config).encode() + b"".join(files[k] for k in sorted(files))
         ).hexdigest()[:16]

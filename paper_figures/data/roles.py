@@ -112,13 +112,15 @@ CODE_CHOICE_ROLES = (
 """standard_mpdqn's MP-DQN on Platform with one of MP-DQN's code choices each, then the first
 two (experiment standard_mpdqn_code_choices), beside standard_mpdqn's run in the published
 comparison."""
-REFERENCE_MPDQN = Role("reference.mpdqn", "", "MP-DQN's own code on Goal, run here (imported)")
-REFERENCE_PDQN = Role("reference.pdqn", "", "MP-DQN's own code's P-DQN on Goal, run here")
+REFERENCE_MPDQN = Role("reference.mpdqn", "", "MP-DQN's own code on Goal or Platform, run here")
+REFERENCE_PDQN = Role(
+    "reference.pdqn", "", "MP-DQN's own code's P-DQN on Goal or Platform, run here"
+)
 REFERENCE_MPDQN_ON_OURS = Role(
-    "reference.mpdqn_on_ours", "", "MP-DQN's own code on our Goal, run here (imported)"
+    "reference.mpdqn_on_ours", "", "MP-DQN's own code on our Goal or Platform, run here"
 )
 REFERENCE_PDQN_ON_OURS = Role(
-    "reference.pdqn_on_ours", "", "MP-DQN's own code's P-DQN on our Goal, run here"
+    "reference.pdqn_on_ours", "", "MP-DQN's own code's P-DQN on our port, run here"
 )
 REFERENCE_ROLES = (
     REFERENCE_MPDQN,

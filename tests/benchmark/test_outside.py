@@ -197,7 +197,45 @@ def test_a_run_on_our_env_names_our_launcher_and_env_and_is_its_own_experiment(
         "standard_mpdqn_code_on_ours", "reference.mpdqn_on_ours", "MP-DQN [MP-DQN eec13eb, our env]"
     )  # fmt: skip
     outside_config = json.loads((folder / "config.json").read_text())["outside"]
-    assert outside_config["launcher"] == source.launcher and "env_commit" not in outside_config
+    assert outside_config["launcher"] == "tools/outside/mpdqn_goal_on_ours.py"
+    assert "env_commit" not in outside_config
+
+
+def test_a_platform_run_on_our_env_names_both_files_of_its_launcher(tmp_path: Path) -> None:
+    """Platform's launcher builds on the Goal one: its stamps carry the SHA-256 of both files,
+    the source names it and what it builds on, and the runs are on our Platform port; a stamp
+    of the Platform file alone (a launcher of another code) is refused."""
+    folder = tmp_path / "ref" / "platform" / "MPDQN"
+    folder.mkdir(parents=True)
+    np.save(folder / "MPDQN0.npy", np.full(20_000, 0.5))
+    np.save(folder / "MPDQN0e.npy", np.array([1.0, 0.5]))
+    files = outside.MP_DQN_ON_OURS.tasks["platform"].launcher
+    stamp_path = folder / f"MPDQN0{outside.STAMP_SUFFIX}"
+    alone = hashlib.sha256((ROOT / files[0]).read_bytes()).hexdigest()
+    stamp_path.write_text(json.dumps({"sha256": alone, "training_code_digest": "d"}))
+    with pytest.raises(ValueError, match="convert them at the commit whose launcher ran them"):
+        outside.write_csv(
+            tmp_path / "ref", tmp_path / "p.csv", outside.MP_DQN_ON_OURS, venv_prefix()
+        )
+    sha = outside.launcher_sha256(files)
+    stamp_path.write_text(json.dumps({"sha256": sha, "training_code_digest": "d"}))
+    csv_path = outside.write_csv(
+        tmp_path / "ref", tmp_path / "p.csv", outside.MP_DQN_ON_OURS, venv_prefix()
+    )
+    doc = json.loads(csv_path.with_suffix(".source.json").read_text())
+    assert doc["launcher"] == {
+        "path": "tools/outside/mpdqn_platform_on_ours.py",
+        "built_on": ["tools/outside/mpdqn_goal_on_ours.py"],
+        "sha256": sha,
+    }
+    assert doc["envs"] == {"platform": "PAMDP/Platform-v0 (this repository)"}
+    assert doc["commands"]["MPDQN"].startswith(
+        "OMP_NUM_THREADS=1 python tools/outside/mpdqn_platform_on_ours.py --mp-dqn MP_DQN"
+    )
+    (job,) = outside.import_runs(csv_path, tmp_path / "store", outside.MP_DQN_ON_OURS)
+    config = json.loads((job / "config.json").read_text())
+    assert config["env"] == "PAMDP/Platform-v0"
+    assert config["outside"]["launcher"] == "tools/outside/mpdqn_platform_on_ours.py"
 
 
 def test_the_stamps_tell_how_the_files_were_made_and_a_mismatch_is_refused(
@@ -347,8 +385,8 @@ def test_the_committed_run_of_mp_dqns_code_is_whole_and_says_what_its_files_said
     described = json.loads(path.with_suffix(".source.json").read_text())
     assert (described["repository"], described["commit"]) == ("cycraig/MP-DQN", source.commit)
     assert described["venv"]["packages"]["gym"] == "0.10.5"
-    if source.launcher:
-        launcher = (ROOT / source.launcher).read_bytes()
+    if source.by_launcher:
+        launcher = (ROOT / described["launcher"]["path"]).read_bytes()
         assert described["launcher"]["sha256"] == hashlib.sha256(launcher).hexdigest()
         assert described["venv"]["packages"]["gymnasium"]
     assert data and set(data) <= {("goal", "MPDQN"), ("goal", "PDQN")}

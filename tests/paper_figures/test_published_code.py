@@ -4,7 +4,6 @@ thresholds, and the finding says where a gap to the published number lies."""
 
 from __future__ import annotations
 
-import hashlib
 import json
 import sys
 from pathlib import Path
@@ -41,8 +40,8 @@ def theirs(
         goals = round(final * 1000)
         np.save(folder / f"{algo}{seed}.npy", np.full(20_000, -5.0))
         np.save(folder / f"{algo}{seed}e.npy", np.array([50.0] * goals + [-5.0] * (1000 - goals)))
-        if source.launcher:  # the launcher's stamp, which the importer requires
-            sha = hashlib.sha256((ROOT / source.launcher).read_bytes()).hexdigest()
+        if source.by_launcher:  # the launcher's stamp, which the importer requires
+            sha = outside.launcher_sha256(source.tasks["goal"].launcher)
             stamp = {"sha256": sha, "training_code_digest": "0123456789abcdef"}
             (folder / f"{algo}{seed}{outside.STAMP_SUFFIX}").write_text(json.dumps(stamp))
     csv_path = outside.write_csv(

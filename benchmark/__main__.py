@@ -108,6 +108,13 @@ def main(argv: list[str] | None = None) -> int:
         "(repeatable; results/archive is the committed one; benchmark/archive.py)",
     )
     run_options.add_argument(
+        "--archive",
+        type=Path,
+        metavar="ARCHIVE",
+        help="copy each job trained here into this job archive once it is done (benchmark/"
+        "archive.py; a job that did not train at a clean commit is left out, with a warning)",
+    )
+    run_options.add_argument(
         "--require-clean",
         action="store_true",
         help="refuse to start unless the code's git work tree is clean (make reproduce)",

@@ -10,7 +10,8 @@ store lost with its machine, or a fresh clone, restores them instead of training
 of the store (of the named experiments, or all) into ``DIR``; ``python -m benchmark run
 --restore DIR ...`` then finishes each job that ``DIR`` holds with its files
 (:meth:`benchmark.store.ResultsStore.find_identical`), the manifest naming it
-``restored_from``. A job is the hash of its whole config, training-code digest included
+``restored_from``; with ``--archive DIR`` it copies each job it trains into ``DIR`` as soon as
+the job is done. A job is the hash of its whole config, training-code digest included
 (:mod:`benchmark.provenance`), so an archived job is restored only into the code that would
 train it; a change of that code makes new jobs, which train.
 
@@ -69,13 +70,19 @@ def finished_jobs(root: Path, experiments: list[str] | None = None) -> dict[str,
 
 
 def archive_jobs(root: Path, to: Path, experiments: list[str] | None = None) -> ArchiveReport:
-    """Copy the finished jobs of the store at ``root`` into the archive ``to``; ArchiveError,
-    with nothing written, if any of them fails its checksums, did not train at clean commits,
-    or differs from what the archive holds for its hash."""
+    """Copy the finished jobs of the store at ``root`` (of the named experiments, or all) into
+    the archive ``to`` (:func:`archive_folders`)."""
     jobs = finished_jobs(root, experiments)
     if not jobs:
         which = f" of {', '.join(experiments)}" if experiments else ""
         raise ArchiveError(f"no finished jobs{which} under {root}/runs; nothing to archive")
+    return archive_folders(jobs, to)
+
+
+def archive_folders(jobs: dict[str, Path], to: Path) -> ArchiveReport:
+    """Copy finished job folders (job hash -> folder) into the archive ``to``; ArchiveError,
+    with nothing written, if any of them fails its checksums, did not train at clean commits,
+    or differs from what the archive holds for its hash."""
     problems, todo, report = [], [], ArchiveReport()
     for job_hash, folder in sorted(jobs.items()):
         manifest = json.loads((folder / "manifest.json").read_text())

@@ -10,6 +10,7 @@ import shutil
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -166,13 +167,28 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     started = datetime.now(UTC).isoformat(timespec="seconds")
     every = args.checkpoint_every or None
-    report = run_jobs(jobs, name, store, executor, not args.no_progress, every)
+    on_trained = None if args.archive is None else archive_each(store, args.archive)
+    report = run_jobs(jobs, name, store, executor, not args.no_progress, every, on_trained)
     print(f"{name}: {report.summary()}")
     append_run_log(store.root, "run", name, started, report.wall_s, report)
     for job, message in report.failed:
         print(f"  failed: {job.describe()}: {message}", file=sys.stderr)
     failed = len(report.failed)
     return 1 if failed else 0
+
+
+def archive_each(store: ResultsStore, to: Path) -> Callable[[Any], None]:
+    """``run --archive``: copy each job the runner trained into the archive ``to`` once it is
+    done; one that cannot be archived (a dirty tree) is reported and the run goes on."""
+    from benchmark.archive import ArchiveError, archive_folders
+
+    def archive(job: Any) -> None:
+        try:
+            archive_folders({job.hash: store.job_dir(job)}, to)
+        except ArchiveError as exc:
+            print(f"warning: {job.describe()}: {exc}", file=sys.stderr)
+
+    return archive
 
 
 def stale_folders(store: Any, exp: Any, prune: bool) -> None:

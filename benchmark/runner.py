@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -86,12 +87,14 @@ def run_jobs(
     executor: Executor,
     show_progress: bool = True,
     checkpoint_every_s: float | None = DEFAULT_EVERY_S,
+    on_trained: Callable[[Job], None] | None = None,
 ) -> RunReport:
     """Run ``jobs`` (of one or several experiments) on one executor, dearest first
     (:func:`estimated_cost`; longest-processing-time-first scheduling), so no worker is left
     idle while one long job finishes. The report says how busy the workers were. Each job
     writes a checkpoint into its folder every ``checkpoint_every_s`` seconds and resumes
-    from it (:mod:`benchmark.checkpoint`; None: no checkpoints)."""
+    from it (:mod:`benchmark.checkpoint`; None: no checkpoints). ``on_trained`` is called with
+    each job trained here once its files are written (``benchmark run --archive``)."""
     from tqdm import tqdm
 
     start = time.perf_counter()
@@ -175,6 +178,8 @@ def run_jobs(
                         store.finish(job, output, executor.name, {"workers": executor.workers})
                         report.ran.append(job)
                         report.busy_s += trained_here(output)
+                        if on_trained is not None:
+                            on_trained(job)
                     finally:
                         store.unlock(job)
                     job_bar.update(1)

@@ -145,3 +145,38 @@ def test_archive_of_nothing_or_of_an_unknown_experiment_is_an_error(tmp_path: Pa
     unknown = _cli("archive", "nosuch", "--results", str(tmp_path), "--to", str(tmp_path / "a"))
     assert unknown.returncode == 2 and "unknown experiment 'nosuch'" in unknown.stderr
     assert not (tmp_path / "a").exists()
+
+
+@pytest.mark.parametrize("dirty", [False, True])
+def test_run_archive_keeps_each_job_it_trains_at_a_clean_commit(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    dirty: bool,
+) -> None:
+    """``run --archive`` copies each job it trained into the archive once it is done; from a
+    dirty tree it warns, leaves the job out and still finishes the run."""
+    import benchmark.store
+    from benchmark.__main__ import main
+
+    state = {"commit": "0" * 40, "dirty": dirty}
+    monkeypatch.setattr(benchmark.store, "git_commit", lambda cwd=None: state)
+    exp = _write(tmp_path / "two.toml", TWO_JOBS.format(episodes=3, updates=1))
+    archive, store = tmp_path / "archive", tmp_path / "r"
+    code = main(
+        ["run", str(exp), "--results", str(store), "--workers", "1", "--no-progress",
+         "--archive", str(archive)]
+    )  # fmt: skip
+    assert code == 0
+    trained = sorted(p.parent.name for p in store.glob("runs/two/*/*/*/DONE"))
+    assert len(trained) == 2
+    err = capsys.readouterr().err
+    if dirty:
+        assert not list(archive.glob("*/manifest.json"))
+        assert err.count("not archived") == 2 and "clean commits" in err
+    else:
+        assert sorted(p.name for p in archive.iterdir()) == trained
+        for job in trained:
+            (folder,) = store.glob(f"runs/two/*/*/{job}")
+            assert (archive / job / "train.csv").read_bytes() == (folder / "train.csv").read_bytes()
+        assert "not archived" not in err

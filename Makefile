@@ -29,11 +29,13 @@ STANDARD     := standard_mpdqn standard_start standard_mpdqn_code_choices standa
 RESULTS      ?= results
 WORKERS      ?=
 # RESTORE=results/archive finishes the jobs the committed job archive holds with its files
-# instead of training them (benchmark/archive.py; docs/results.md, "The job archive"); by
-# default every job trains.
+# instead of training them, and ARCHIVE=results/archive copies each job trained into it once
+# done (benchmark/archive.py; docs/results.md, "The job archive"); by default every job
+# trains and nothing is archived.
 RESTORE      ?=
+ARCHIVE      ?=
 RUN_FLAGS    := --results $(RESULTS) $(if $(WORKERS),--workers $(WORKERS)) \
-	$(foreach archive,$(RESTORE),--restore $(archive))
+	$(foreach archive,$(RESTORE),--restore $(archive)) $(if $(ARCHIVE),--archive $(ARCHIVE))
 # make reproduce / reproduce-paper / reproduce-extra refuse a dirty work tree (committed results
 # come from one clean commit; the outputs they rewrite themselves, results/,
 # paper_figures/output/ and README.md, do not count: benchmark.store.GENERATED_PATHS);

@@ -109,12 +109,13 @@ reproduce-peer: $(STAMP)
 	$(PY) -m paper_figures readme --results $(RESULTS)
 
 ## reproduce-standard: Platform and Goal at the published protocols (STANDARD), MP-DQN's own
-## code's Goal runs imported beside them, on gym-goal and on our port
-## (data/outside/mpdqn_goal{,_on_ours}.csv), then the published table
+## code's runs imported beside them: on gym-goal and gym-platform, and on our ports
+## (data/outside/mpdqn_{goal,platform}{,_on_ours}.csv), then the published table
 ## (results/tables/published.md); interrupt and rerun to continue
 reproduce-standard: $(STAMP)
 	$(PY) -m benchmark run $(STANDARD) $(RUN_FLAGS) $(CLEAN_FLAG)
 	$(PY) -m benchmark import mp-dqn data/outside/mpdqn_goal.csv --results $(RESULTS)
+	$(PY) -m benchmark import mp-dqn data/outside/mpdqn_platform.csv --results $(RESULTS)
 	$(PY) -m benchmark import mp-dqn-on-ours data/outside/mpdqn_goal_on_ours.csv \
 		--results $(RESULTS)
 	$(MAKE) --no-print-directory artefacts

@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "data" / "outside" / "her_mpdqn.csv"
 MPDQN_DATA = ROOT / "data" / "outside" / "mpdqn_goal.csv"
 ON_OURS_DATA = ROOT / "data" / "outside" / "mpdqn_goal_on_ours.csv"
+PLATFORM_DATA = ROOT / "data" / "outside" / "mpdqn_platform.csv"
 
 
 def fake_results(root: Path) -> Path:
@@ -371,25 +372,39 @@ def test_the_cli_names_a_missing_venv_and_exits_non_zero(tmp_path: Path) -> None
 
 
 @pytest.mark.parametrize(
-    ("path", "source"), [(MPDQN_DATA, outside.MP_DQN), (ON_OURS_DATA, outside.MP_DQN_ON_OURS)]
+    ("path", "source"),
+    [
+        (MPDQN_DATA, outside.MP_DQN),
+        (ON_OURS_DATA, outside.MP_DQN_ON_OURS),
+        (PLATFORM_DATA, outside.MP_DQN),
+    ],
 )
 def test_the_committed_run_of_mp_dqns_code_is_whole_and_says_what_its_files_said(
     tmp_path: Path, path: Path, source: outside.OutsideSource
 ) -> None:
-    """Every seed of data/outside/mpdqn_goal.csv (their env) and mpdqn_goal_on_ours.csv (our
-    env) trained the script's 20,000 episodes (200 windows of 100) and has its 1000 evaluation
-    returns, from which its success and mean return follow; the source lists exactly the
-    files behind the rows (and for our env the launcher as committed), and the CLI imports
-    them as runs of the source's experiment."""
+    """Every seed of data/outside/mpdqn_goal.csv and mpdqn_platform.csv (their envs) and
+    mpdqn_goal_on_ours.csv (our env) trained the script's 20,000 episodes (200 windows of
+    100) and has its 1000 evaluation returns, from which its success and mean return follow;
+    a CSV holds one task, the source names that task's env and lists exactly the files behind
+    the rows (and for our env the launcher as committed), and the CLI imports them as runs
+    of the source's experiment."""
     data = outside.read_csv(path)
     described = json.loads(path.with_suffix(".source.json").read_text())
     assert (described["repository"], described["commit"]) == ("cycraig/MP-DQN", source.commit)
     assert described["venv"]["packages"]["gym"] == "0.10.5"
+    ((task,),) = [{t for t, _ in data}]
+    assert set(data) <= {(task, "MPDQN"), (task, "PDQN")}
+    spec = source.tasks[task]
     if source.by_launcher:
-        launcher = (ROOT / described["launcher"]["path"]).read_bytes()
-        assert described["launcher"]["sha256"] == hashlib.sha256(launcher).hexdigest()
+        files = (described["launcher"]["path"], *described["launcher"].get("built_on", []))
+        assert files == spec.launcher
+        assert described["launcher"]["sha256"] == outside.launcher_sha256(files)
         assert described["venv"]["packages"]["gymnasium"]
-    assert data and set(data) <= {("goal", "MPDQN"), ("goal", "PDQN")}
+    else:
+        assert (described["env_repository"], described["env_commit"]) == (
+            spec.env_repository,
+            spec.env_commit,
+        )
     expected_files = set()
     for (task, algo), seeds in data.items():
         assert sorted(seeds) == list(range(len(seeds)))

@@ -118,6 +118,8 @@ reproduce-standard: $(STAMP)
 	$(PY) -m benchmark import mp-dqn data/outside/mpdqn_platform.csv --results $(RESULTS)
 	$(PY) -m benchmark import mp-dqn-on-ours data/outside/mpdqn_goal_on_ours.csv \
 		--results $(RESULTS)
+	$(PY) -m benchmark import mp-dqn-on-ours data/outside/mpdqn_platform_on_ours.csv \
+		--results $(RESULTS)
 	$(MAKE) --no-print-directory artefacts
 	$(PY) -m paper_figures readme --results $(RESULTS)
 

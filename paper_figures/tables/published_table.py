@@ -2,9 +2,10 @@
 ``<results>/tables/published.{md,csv}``, one row per published number
 (:mod:`paper_figures.verdicts.published_comparison`), with its source, ours beside it where
 the store has the run, and the verdict; then our runs with no published number, the start's
-section (:mod:`paper_figures.verdicts.published_start`) and MP-DQN's own code beside ours,
-on gym-goal and on our port (:mod:`paper_figures.verdicts.published_code`). Written when the
-store has a run on either env."""
+section (:mod:`paper_figures.verdicts.published_start`), MP-DQN's code choices
+(:mod:`paper_figures.verdicts.published_code_choices`) and MP-DQN's own code beside ours, on
+the original envs and on our ports (:mod:`paper_figures.verdicts.published_code`). Written
+when the store has a run on either env."""
 
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ from paper_figures.verdicts.published_code import (
     code_rows,
     env_finding,
     env_rows,
+    launchers_text,
     refs,
     sources_text,
 )
@@ -272,10 +274,11 @@ def code_markdown(rows: Sequence[CodeRow]) -> str:
 ENV_HEADER = [
     "env",
     "algorithm",
-    "their code on gym-goal: " + PUBLISHED_HEADER[3].removeprefix("ours: "),
+    "their code on the original env (gym-goal, gym-platform): "
+    + PUBLISHED_HEADER[3].removeprefix("ours: "),
     "their code on our port",
     "ours on our port (`standard_mpdqn`)",
-    "env change: on our port - on gym-goal [95% CI]",
+    "env change: on our port - on the original [95% CI]",
     "agent change: ours - theirs, on our port [95% CI]",
     "what it shows",
 ]
@@ -302,15 +305,15 @@ def env_markdown(rows: Sequence[EnvRow]) -> str:
     return (
         "\n## MP-DQN's own code on our port: the env change and the agent change\n\n"
         + markdown_table(ENV_HEADER, body)
-        + "\nThe same script, options and seeds as the section above, with our "
-        "`PAMDP/Goal-v0` where it builds gym-goal's env and wrappers "
-        "(`tools/outside/mpdqn_goal_on_ours.py`; docs/envs.md, \"MP-DQN's own code on our "
-        f'Goal"), {sources_text(refs(r.on_ours for r in rows))}. Each step changes one '
+        + "\nThe same script, options and seeds as the section above, with our port where it "
+        f"builds the original env and its wrappers ({launchers_text(refs(r.on_ours for r in rows))}"
+        '; docs/envs.md, "MP-DQN\'s own code on our Goal" and "... on our Platform"), '
+        f"{sources_text(refs(r.on_ours for r in rows))}. Each step changes one "
         "thing: the env (their code on both), or the agent and loop (both codes on our port)."
         " A seed number draws other env randomness on each env, so the "
         "sides are not paired. Each verdict is the peer rule on the difference its column "
-        "names (for the env change, our port in place of ours and gym-goal in place of "
-        f"theirs): {PEER_RULE.text}.\n"
+        "names (for the env change, our port in place of ours and the original env in place "
+        f"of theirs): {PEER_RULE.text}.\n"
     )
 
 

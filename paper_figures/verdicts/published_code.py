@@ -14,7 +14,7 @@ meets it and ours does not (the gap is ours), their code misses it as ours does 
 is not what the code gives here), or something between. Both sides are measured as the
 published rows of MP-DQN's protocol are (over 1000 greedy episodes: Goal's final success,
 Platform's mean final return), on each env their code has runs of. Their code on our port
-(:func:`env_rows`) splits ours - theirs on Goal into the env change and the agent change.
+(:func:`env_rows`) splits ours - theirs on each env into the env change and the agent change.
 """
 
 from __future__ import annotations
@@ -126,6 +126,15 @@ def sources_text(runs: Iterable[RunRef]) -> str:
     return f"on {', '.join(envs)}; the data: {', '.join(data)}, each with its `.source.json`"
 
 
+def launchers_text(runs: Iterable[RunRef]) -> str:
+    """The launchers that ran imported runs on our port, in order of appearance."""
+    found: list[str] = []
+    for o in map(outside_of, runs):
+        launcher = f"`{o['launcher']}`" if o.get("launcher") else ""
+        found += [launcher] if launcher and launcher not in found else []
+    return ", ".join(found) or "no launcher named"
+
+
 def code_rows(results: Results) -> list[CodeRow]:
     """One row per env and algorithm that their code has a run of; [] without any. Their
     runs have no per-episode training rows; the importer refused any seed short of the
@@ -154,17 +163,18 @@ def code_rows(results: Results) -> list[CodeRow]:
 class EnvRow:
     """One algorithm of their code on both envs, beside ours: the gap between ours and
     theirs split into two one-change steps. The env change: their code on our port against
-    their code on gym-goal. The agent change: our code against theirs, both on our port."""
+    their code on the original env (gym-goal, gym-platform). The agent change: our code
+    against theirs, both on our port."""
 
     env: str
     algorithm: str
     theirs: Ours | str
-    """Their code on gym-goal."""
+    """Their code on the original env."""
     on_ours: Ours | str
     """Their code on our port."""
     ours: Ours | str
     env_change: tuple[float, float, float] | None
-    """Their code on our port - their code on gym-goal, and its 95% CI."""
+    """Their code on our port - their code on the original env, and its 95% CI."""
     agent_change: tuple[float, float, float] | None
     """Ours - their code, both on our port, and its 95% CI."""
 
@@ -208,8 +218,8 @@ def env_finding(row: EnvRow) -> str:
 
 
 def env_rows(results: Results) -> list[EnvRow]:
-    """One row per env and algorithm that their code has runs of on both gym-goal and our
-    port; [] without any."""
+    """One row per env and algorithm that their code has runs of on both the original env and
+    our port; [] without any."""
     on_ours = [(a, ON_OURS_ROLES[a], theirs) for a, _, theirs in ALGORITHMS]
     env_pairs = protocol_pairs(results, PROTOCOL, EXPERIMENT, tuple(on_ours), False, ON_OURS)
     agent = [(a, ours, ON_OURS_ROLES[a]) for a, ours, _ in ALGORITHMS]

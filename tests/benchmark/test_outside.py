@@ -21,6 +21,7 @@ DATA = ROOT / "data" / "outside" / "her_mpdqn.csv"
 MPDQN_DATA = ROOT / "data" / "outside" / "mpdqn_goal.csv"
 ON_OURS_DATA = ROOT / "data" / "outside" / "mpdqn_goal_on_ours.csv"
 PLATFORM_DATA = ROOT / "data" / "outside" / "mpdqn_platform.csv"
+PLATFORM_ON_OURS_DATA = ROOT / "data" / "outside" / "mpdqn_platform_on_ours.csv"
 
 
 def fake_results(root: Path) -> Path:
@@ -377,14 +378,16 @@ def test_the_cli_names_a_missing_venv_and_exits_non_zero(tmp_path: Path) -> None
         (MPDQN_DATA, outside.MP_DQN),
         (ON_OURS_DATA, outside.MP_DQN_ON_OURS),
         (PLATFORM_DATA, outside.MP_DQN),
+        (PLATFORM_ON_OURS_DATA, outside.MP_DQN_ON_OURS),
     ],
 )
 def test_the_committed_run_of_mp_dqns_code_is_whole_and_says_what_its_files_said(
     tmp_path: Path, path: Path, source: outside.OutsideSource
 ) -> None:
     """Every seed of data/outside/mpdqn_goal.csv and mpdqn_platform.csv (their envs) and
-    mpdqn_goal_on_ours.csv (our env) trained the script's 20,000 episodes (200 windows of
-    100) and has its 1000 evaluation returns, from which its success and mean return follow;
+    mpdqn_{goal,platform}_on_ours.csv (our envs) trained the script's 20,000 episodes (200
+    windows of 100) and has its 1000 evaluation returns, from which its success and mean
+    return follow;
     a CSV holds one task, the source names that task's env and lists exactly the files behind
     the rows (and for our env the launcher as committed), and the CLI imports them as runs
     of the source's experiment."""

@@ -200,6 +200,7 @@ def test_the_env_section_needs_their_runs_on_our_env_and_reads_each_side(tmp_pat
     assert "| 4, 0.750 ± 0.050," in line and "| 4, 0.650 ± 0.050," in line
     assert "| 4, 0.600 ± 0.000," in line
     assert "on our port; the data: `mp-dqn-on-ours-PDQN.csv`, each with" in section
+    assert "(`tools/outside/mpdqn_goal_on_ours.py`; docs/envs.md" in section
 
 
 def test_the_text_names_every_env_their_runs_ran_on_and_every_data_file(tmp_path: Path) -> None:
@@ -223,3 +224,33 @@ def test_the_text_names_every_env_their_runs_ran_on_and_every_data_file(tmp_path
     text = published_code.sources_text(published_code.refs(r.theirs for r in rows))
     assert "cycraig/gym-goal 8e142be" in text and "cycraig/gym-platform e932987" in text
     assert "`mp-dqn-MPDQN.csv`" in text and "`p.csv`" in text
+
+
+def test_a_platform_env_row_names_platforms_launcher(tmp_path: Path) -> None:
+    """Their Platform runs on gym-platform and on our port give an env row; the section names
+    the Platform launcher the runs' configs record, not Goal's."""
+    for source in (outside.MP_DQN, outside.MP_DQN_ON_OURS):
+        folder = tmp_path / source.key / "platform" / "MPDQN"
+        folder.mkdir(parents=True)
+        for seed, final in enumerate((1.0, 0.8, 0.9) if source is outside.MP_DQN else (0.7,) * 3):
+            np.save(folder / f"MPDQN{seed}.npy", np.full(20_000, 1.0))
+            np.save(folder / f"MPDQN{seed}e.npy", np.array([final, final]))
+            if source.by_launcher:
+                sha = outside.launcher_sha256(source.tasks["platform"].launcher)
+                stamp = {"sha256": sha, "training_code_digest": "0123456789abcdef"}
+                (folder / f"MPDQN{seed}{outside.STAMP_SUFFIX}").write_text(json.dumps(stamp))
+        csv_path = outside.write_csv(
+            tmp_path / source.key, tmp_path / f"{source.key}.csv", source, Path(sys.prefix)
+        )
+        outside.import_runs(csv_path, tmp_path / "store", source)
+    (row,) = env_rows(load_results(tmp_path / "store"))
+    assert row.env == "PAMDP/Platform-v0" and row.env_change is not None
+    assert row.env_change[0] == pytest.approx(0.7 - 0.9)
+    write_tables(load_results(tmp_path / "store"))
+    section = (
+        (tmp_path / "store" / "tables" / "published.md")
+        .read_text()
+        .split("## MP-DQN's own code on our port")[1]
+    )
+    assert "(`tools/outside/mpdqn_platform_on_ours.py`; docs/envs.md" in section
+    assert "mpdqn_goal_on_ours" not in section

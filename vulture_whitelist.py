@@ -27,6 +27,7 @@ peer_catching.PeerCatchingEnv
 mpdqn_code.MPDQNUnclipped
 mpdqn_code.MPDQNTerminalTimeLimit
 mpdqn_code.MPDQNOUNoise
+mpdqn_code.MPDQNBoth
 
 # PettingZoo API (read by pettingzoo.test and wrappers).
 multi_uav_nav_v0.MultiUAVNavEnv.np_random_seed

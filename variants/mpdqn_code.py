@@ -103,13 +103,12 @@ class OUParameterNoise:
             state = np.zeros_like(draws["noise"])
         state = (1.0 - self.theta) * state + draws["noise"]
         self.__dict__["ou_state"] = state
-        uniform = draws["coin"] < eps
-        chosen = np.where(uniform, draws["k"], k)
+        # the action the epsilon coin leaves (the base picks it the same way): only its
+        # parameters get the process's value; the base then adds, clips and draws as ours
+        chosen = np.where(draws["coin"] < eps, draws["k"], k)
         mask = self.actions.action_mask()[chosen]  # type: ignore[attr-defined]  # [S, E, P]
-        noisy = np.clip(x + np.where(mask, state, 0.0), -1.0, 1.0)
-        if self.cfg.epsilon_uniform_params:  # type: ignore[attr-defined]
-            noisy = np.where(uniform[..., None], draws["x"], noisy)
-        return chosen, noisy.astype(np.float32)
+        noise = np.where(mask, state, 0.0)
+        return super().explore(k, x, {**draws, "noise": noise}, eps)  # type: ignore[misc]
 
 
 class MPDQNUnclipped(UnclippedParameters, MPDQN):

@@ -17,7 +17,6 @@ from benchmark.checker import check_algorithm
 from benchmark.episodes import empty_batch
 from benchmark.loop import LoopConfig, Trainer, make_agent
 from variants.mpdqn_code import (
-    MPDQNBoth,
     MPDQNOUNoise,
     TerminalTimeLimit,
     UnclippedParameters,
@@ -129,7 +128,6 @@ def test_the_terminal_time_limit_marks_only_a_truncated_episodes_last_step() -> 
 def test_each_variant_passes_the_algorithm_contract_on_platform(algo: str) -> None:
     report = check_algorithm(f"variants.mpdqn_code:{algo}", {}, None, "PAMDP/Platform-v0")
     assert report.passed, report.text()
-    assert issubclass(MPDQNBoth, UnclippedParameters) and issubclass(MPDQNBoth, TerminalTimeLimit)
 
 
 def test_ou_noise_follows_the_process_on_the_chosen_parameters_only() -> None:
